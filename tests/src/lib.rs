@@ -1,0 +1,1 @@
+//! Integration tests across the falcon crates live in `tests/`.
