@@ -1,0 +1,60 @@
+//! Category nodes of the F2 field (spec §1, §3, §8).
+//!
+//! A committed category node `j` holds one *template* (weight vector) per channel, w_j^c1 (state),
+//! w_j^c2 (action) and w_j^c3 (reward), plus the bookkeeping of spec §8: its confidence c_j and
+//! the step at which a learning presentation last selected it.
+//!
+//! The uncommitted node is not stored: its templates are all ones by definition (spec §3), so
+//! the network computes its choice and match values in closed form. This is what keeps "exactly
+//! one uncommitted node at all times" true by construction, and the RAM at what the committed
+//! templates need.
+
+use crate::scalar::Scalar;
+
+/// A committed category node: its three templates and its confidence.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Category<S: Scalar, const STATE: usize, const ACTION: usize> {
+    pub(crate) state: [S; STATE],
+    pub(crate) action: [S; ACTION],
+    pub(crate) reward: [S; 2],
+    pub(crate) confidence: S,
+    pub(crate) last_used: u32,
+}
+
+impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTION> {
+    /// The state template w^c1.
+    pub fn state_template(&self) -> &[S; STATE] {
+        &self.state
+    }
+
+    /// The action template w^c2.
+    pub fn action_template(&self) -> &[S; ACTION] {
+        &self.action
+    }
+
+    /// The reward template w^c3. With β = 1 it is (min Q, 1 − max Q) of the Q values the node
+    /// has learned (spec §4 step 6).
+    pub fn reward_template(&self) -> &[S; 2] {
+        &self.reward
+    }
+
+    /// The confidence c_j in `[0, 1]` (spec §8).
+    pub fn confidence(&self) -> S {
+        self.confidence
+    }
+
+    /// The value of the network's step clock when a learning presentation last resonated with or
+    /// committed this node.
+    pub fn last_used(&self) -> u32 {
+        self.last_used
+    }
+
+    /// Whether every template value lies in `[0, 1]` and the confidence too.
+    pub fn is_well_formed(&self) -> bool {
+        let unit = |v: &S| *v >= S::ZERO && *v <= S::ONE;
+        self.state.iter().all(unit)
+            && self.action.iter().all(unit)
+            && self.reward.iter().all(unit)
+            && unit(&self.confidence)
+    }
+}

@@ -1,0 +1,199 @@
+//! Errors.
+//!
+//! One small enum per concern, each `Copy`, with a `Display` that says what was wrong and an
+//! implementation of [`core::error::Error`]:
+//!
+//! - [`ParamError`]: a parameter of [`crate::Params`] is outside its domain (checked once, by
+//!   [`crate::Params::check`]);
+//! - [`InputError`]: a value handed to the network at run time is unusable (NaN, infinite, out of
+//!   `[0, 1]`, wrong length, invalid action). A call that returns it has left the network exactly
+//!   as it was;
+//! - [`Error`]: what agent calls return, wrapping [`InputError`] and the protocol errors of the
+//!   sense-act-learn loop.
+
+use core::fmt;
+
+/// A parameter outside its domain. The offending value is carried as `f32`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum ParamError {
+    /// A choice parameter α (spec §2) is not finite or not > 0.
+    ChoiceNotPositive {
+        /// Channel index (0 state, 1 action, 2 reward).
+        channel: u8,
+        /// The rejected value.
+        value: f32,
+    },
+    /// A value that must lie in `[0, 1]` does not (rates, vigilances, contributions, ε, ...).
+    OutOfUnitRange {
+        /// Which parameter.
+        name: &'static str,
+        /// The rejected value.
+        value: f32,
+    },
+    /// A learning rate β is 0 (learning would do nothing) or outside `(0, 1]`.
+    LearningRateNotPositive {
+        /// Channel index (0 state, 1 action, 2 reward).
+        channel: u8,
+        /// The rejected value.
+        value: f32,
+    },
+    /// The contribution parameters γ of a choice all are 0: no channel would take part in the
+    /// code competition.
+    NoContributingChannel,
+    /// The softmax temperature τ is not finite or not > 0.
+    TemperatureNotPositive {
+        /// The rejected value.
+        value: f32,
+    },
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::ChoiceNotPositive { channel, value } => {
+                write!(
+                    f,
+                    "choice parameter of channel {channel} must be > 0, but is {value}"
+                )
+            }
+            Self::OutOfUnitRange { name, value } => {
+                write!(f, "{name} must be in [0, 1], but is {value}")
+            }
+            Self::LearningRateNotPositive { channel, value } => {
+                write!(
+                    f,
+                    "learning rate of channel {channel} must be in (0, 1], but is {value}"
+                )
+            }
+            Self::NoContributingChannel => {
+                f.write_str("at least one contribution parameter must be > 0")
+            }
+            Self::TemperatureNotPositive { value } => {
+                write!(f, "softmax temperature must be > 0, but is {value}")
+            }
+        }
+    }
+}
+
+impl core::error::Error for ParamError {}
+
+/// Which input channel a value belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Channel {
+    /// The sensory field F1^c1 (the state).
+    State,
+    /// The motor field F1^c2 (the action).
+    Action,
+    /// The feedback field F1^c3 (the reward).
+    Reward,
+}
+
+impl fmt::Display for Channel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::State => "state",
+            Self::Action => "action",
+            Self::Reward => "reward",
+        })
+    }
+}
+
+/// A run-time input the network cannot use. The call that returned it changed nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum InputError {
+    /// A value is NaN or infinite.
+    NonFinite {
+        /// The channel of the value.
+        channel: Channel,
+        /// Its index within the channel.
+        index: usize,
+    },
+    /// A value lies outside `[0, 1]` (and the input policy is [`crate::InputPolicy::Reject`]).
+    OutOfRange {
+        /// The channel of the value.
+        channel: Channel,
+        /// Its index within the channel.
+        index: usize,
+    },
+    /// A channel has the wrong number of values.
+    WrongLength {
+        /// The channel.
+        channel: Channel,
+        /// The width the network was built with.
+        expected: usize,
+        /// The width given.
+        found: usize,
+    },
+    /// An action index is not below the number of actions.
+    InvalidAction {
+        /// The rejected index.
+        action: usize,
+    },
+    /// The set of valid actions is empty or names actions the network does not have.
+    InvalidActionSet,
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::NonFinite { channel, index } => {
+                write!(f, "{channel} value {index} is not finite")
+            }
+            Self::OutOfRange { channel, index } => {
+                write!(f, "{channel} value {index} is outside [0, 1]")
+            }
+            Self::WrongLength {
+                channel,
+                expected,
+                found,
+            } => {
+                write!(
+                    f,
+                    "{channel} has {found} values, the network takes {expected}"
+                )
+            }
+            Self::InvalidAction { action } => write!(f, "action {action} does not exist"),
+            Self::InvalidActionSet => {
+                f.write_str("the set of valid actions is empty or names unknown actions")
+            }
+        }
+    }
+}
+
+impl core::error::Error for InputError {}
+
+/// An error of an agent call (sense, act, learn). The call changed nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Error {
+    /// An input value or length is unusable.
+    Input(InputError),
+    /// `learn` was called without an action chosen by `act` since the last learning step.
+    NoPendingAction,
+}
+
+impl From<InputError> for Error {
+    fn from(e: InputError) -> Self {
+        Self::Input(e)
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Input(e) => e.fmt(f),
+            Self::NoPendingAction => f.write_str("learn called before act chose an action"),
+        }
+    }
+}
+
+impl core::error::Error for Error {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            Self::Input(e) => Some(e),
+            Self::NoPendingAction => None,
+        }
+    }
+}

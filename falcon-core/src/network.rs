@@ -1,0 +1,961 @@
+//! The FALCON network: code activation, competition, readout, template matching, match tracking,
+//! template learning and node creation (spec §3 and §4), with node confidence and the capacity
+//! policy (spec §8).
+//!
+//! # Storage
+//!
+//! [`Falcon`] keeps its committed category nodes in a `heapless::Vec` of capacity `CAP`, inline
+//! in the struct: no allocation, and the RAM is `CAP` times the size of a node plus a small
+//! constant (see the crate docs for the byte count). The uncommitted node is implicit (see
+//! [`crate::category`]).
+//!
+//! # Prediction (spec §3)
+//!
+//! Every node gets the choice value T_j = Σ_k γ_k |x_k ∧ w_jk| / (α_k + |w_jk|) (Eq. 1) over the
+//! channels with γ_k > 0; the uncommitted node gets Σ_k γ_k |x_k| / (α_k + n_k). The largest T
+//! wins; ties go to the lowest index, and the uncommitted node counts as the last index, so ties
+//! go to committed nodes. Comparisons are exact. No template matching is done unless the
+//! prediction vigilance is above 0.
+//!
+//! # Learning (spec §4)
+//!
+//! The search visits nodes in decreasing order of T (ties by index). For each candidate J it
+//! computes the match m_k = |x_k ∧ w_Jk| / |x_k| (1 for an empty field) on all three channels.
+//! If every m_k ≥ ρ_k the node resonates and learns w ← (1 − β)w + β(x ∧ w) (Eq. 4). Otherwise it
+//! is reset for the rest of the presentation, and if the state channel passed while the action
+//! or reward channel failed, match tracking raises ρ_1 ← min(m_1 + ψ, 1). The uncommitted node
+//! always resonates, so the search ends; when it wins, its templates become the input and a new
+//! node is committed.
+//!
+//! Because T does not depend on the vigilance, the order of the search is fixed once the choice
+//! values are known: the next candidate is the best node *after* the last one reset, in that
+//! order. The search therefore needs no per-node reset flags, only the choice values.
+//!
+//! # Capacity (spec §8)
+//!
+//! When the uncommitted node wins and `CAP` nodes are committed, [`CapacityPolicy`] decides:
+//! evict the node of lowest confidence (ties: least recently used, then lowest index; never a
+//! node used in the current step) and reuse its slot, or drop the pattern. The committed count
+//! never exceeds `CAP`. [`LearnOutcome`] reports what happened.
+
+use crate::category::Category;
+use crate::field::{ActionSet, Pattern};
+use crate::params::{CapacityPolicy, Config};
+use crate::scalar::Scalar;
+
+/// The winner of a code competition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Winner {
+    /// Committed node `index`.
+    Committed(usize),
+    /// The uncommitted node.
+    Uncommitted,
+}
+
+/// The winner of a prediction and its choice value T_J.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Choice<S> {
+    /// The winning node.
+    pub winner: Winner,
+    /// Its choice value T_J (Eq. 1), for diagnostics.
+    pub value: S,
+}
+
+/// What a learning presentation did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LearnOutcome {
+    /// Node `index` resonated and learned the pattern.
+    Resonated {
+        /// The node.
+        index: usize,
+    },
+    /// The uncommitted node won; the pattern is now committed node `index`.
+    Committed {
+        /// The new node.
+        index: usize,
+    },
+    /// The network was full: node `index` was evicted and its slot now holds the pattern.
+    Evicted {
+        /// The reused slot.
+        index: usize,
+        /// The confidence the evicted node had.
+        confidence: f32,
+    },
+    /// A perfect state match failed on another channel and the reference code's overwrite option
+    /// replaced node `index` with the pattern (spec §4 step 5).
+    Overwritten {
+        /// The node.
+        index: usize,
+    },
+    /// The network was full and the pattern was not learned.
+    Dropped,
+}
+
+impl LearnOutcome {
+    /// The node that now codes the pattern, if any.
+    pub fn index(&self) -> Option<usize> {
+        match *self {
+            Self::Resonated { index }
+            | Self::Committed { index }
+            | Self::Evicted { index, .. }
+            | Self::Overwritten { index } => Some(index),
+            Self::Dropped => None,
+        }
+    }
+}
+
+/// Counters of the capacity policy and other rare events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Stats {
+    /// Nodes evicted to make room (spec §8 item 3).
+    pub evictions: u32,
+    /// Patterns dropped because the network was full.
+    pub drops: u32,
+    /// Nodes removed by [`Falcon::prune`].
+    pub pruned: u32,
+    /// Perfect-state-match overwrites (spec §4 step 5).
+    pub overwrites: u32,
+}
+
+/// The network's parameters, converted to its scalar once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NetParams<S> {
+    choice: [S; 3],
+    learning_rate: [S; 3],
+    vigilance: [S; 3],
+    prediction_vigilance: [S; 3],
+    predict_with_vigilance: bool,
+    match_tracking: S,
+    overwrite: bool,
+    on_capacity: CapacityPolicy,
+    initial_confidence: S,
+    reinforce: S,
+    penalize: S,
+    decay: S,
+    prune_threshold: S,
+}
+
+impl<S: Scalar> NetParams<S> {
+    fn new(config: &Config) -> Self {
+        let p = config.params();
+        let c = &p.confidence;
+        let s = S::from_f32;
+        Self {
+            choice: p.choice.map(s),
+            learning_rate: p.learning_rate.map(s),
+            vigilance: p.vigilance.map(s),
+            prediction_vigilance: p.prediction_vigilance.map(s),
+            predict_with_vigilance: p.prediction_vigilance.iter().any(|&v| v > 0.0),
+            match_tracking: s(p.match_tracking),
+            overwrite: p.overwrite_on_perfect_state_match,
+            on_capacity: p.on_capacity,
+            initial_confidence: s(c.initial),
+            reinforce: s(c.reinforce),
+            penalize: s(c.penalize),
+            decay: s(c.decay),
+            prune_threshold: s(c.prune_threshold),
+        }
+    }
+}
+
+/// Overlaps |x ∧ w| and norms |w| of one node, per channel.
+#[derive(Clone, Copy)]
+struct Overlaps<S> {
+    overlap: [S; 3],
+    norm: [S; 3],
+}
+
+/// A FALCON network of at most `CAP` committed category nodes over a state field of `STATE`
+/// values and an action field of `ACTION` values (the reward field has two).
+///
+/// ```
+/// use falcon_core::{Falcon, InputPolicy, LearnOutcome, Params, Pattern, Winner};
+/// let config = Params::delayed_reward().check().unwrap();
+/// let mut net = Falcon::<f32, 2, 2, 8>::new(&config);
+/// let p = Pattern::new(&[0.25, 0.75], &[1.0, 0.0], &[0.9, 0.1], InputPolicy::Reject).unwrap();
+/// let gamma = net.contribution();
+/// assert_eq!(net.learn(&p, &gamma), LearnOutcome::Committed { index: 0 });
+/// assert_eq!(net.predict(&p, &gamma).winner, Winner::Committed(0));
+/// assert_eq!(net.len(), 1);
+/// ```
+#[derive(Debug, Clone)]
+pub struct Falcon<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> {
+    nodes: heapless::Vec<Category<S, STATE, ACTION>, CAP, u16>,
+    params: NetParams<S>,
+    contribution: [S; 3],
+    clock: u32,
+    stats: Stats,
+}
+
+impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
+    Falcon<S, STATE, ACTION, CAP>
+{
+    /// The maximum number of committed nodes.
+    pub const CAPACITY: usize = CAP;
+
+    /// An empty network (only the uncommitted node) with the given parameters.
+    pub fn new(config: &Config) -> Self {
+        const {
+            assert!(
+                CAP > 0,
+                "a network needs room for at least one committed node"
+            )
+        };
+        const { assert!(ACTION <= 32, "at most 32 actions") };
+        Self {
+            nodes: heapless::Vec::new(),
+            params: NetParams::new(config),
+            contribution: config.params().contribution.map(S::from_f32),
+            clock: 0,
+            stats: Stats::default(),
+        }
+    }
+
+    /// The number of committed nodes (the uncommitted node is not counted).
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether no node is committed yet.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// The committed nodes, in index order.
+    pub fn categories(&self) -> &[Category<S, STATE, ACTION>] {
+        &self.nodes
+    }
+
+    /// The configured contribution parameters γ (spec §2), as the network's scalar.
+    pub fn contribution(&self) -> [S; 3] {
+        self.contribution
+    }
+
+    /// The step clock: the number of [`Falcon::end_step`] calls so far.
+    pub fn clock(&self) -> u32 {
+        self.clock
+    }
+
+    /// Counters of evictions, drops, prunes and overwrites.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// Code activation and competition (spec §3): the winner for `pattern`, with contribution
+    /// parameters `gamma`. With a prediction vigilance above 0, nodes that fail template matching
+    /// are passed over (no match tracking).
+    pub fn predict(&self, pattern: &Pattern<S, STATE, ACTION>, gamma: &[S; 3]) -> Choice<S> {
+        let mut scores = [S::ZERO; CAP];
+        let uncommitted = self.score_all(pattern, gamma, &mut scores);
+        if !self.params.predict_with_vigilance {
+            return best_after(&scores[..self.nodes.len()], uncommitted, None);
+        }
+        let input_norms = input_norms(pattern);
+        let mut previous = None;
+        loop {
+            let choice = best_after(&scores[..self.nodes.len()], uncommitted, previous);
+            let Winner::Committed(j) = choice.winner else {
+                return choice;
+            };
+            let m = self.matches(j, pattern, &input_norms);
+            if passes(&m, &self.params.prediction_vigilance) {
+                return choice;
+            }
+            previous = Some((choice.value, j));
+        }
+    }
+
+    /// The winners of the TD-FALCON value query (spec §6.2) for every action in `valid`: the
+    /// state `state`, the one-hot action `a` and the reward field set to (1, 1).
+    ///
+    /// Returns, per action, the winner and its choice value (`None` for actions not in
+    /// `valid`). One pass over the weights serves all actions: the state term of Eq. (1) is
+    /// shared, and the overlap of a one-hot action with a template is one template value. The
+    /// result is identical to calling [`Falcon::predict`] once per action.
+    pub fn predict_actions(
+        &self,
+        state: &[S; STATE],
+        valid: ActionSet,
+        gamma: &[S; 3],
+    ) -> [Option<Choice<S>>; ACTION] {
+        let mut out = [None; ACTION];
+        if self.params.predict_with_vigilance {
+            for (a, slot) in out
+                .iter_mut()
+                .enumerate()
+                .filter(|(a, _)| valid.contains(*a))
+            {
+                let pattern = Pattern {
+                    state: *state,
+                    action: crate::field::one_hot(a),
+                    reward: [S::ONE; 2],
+                };
+                *slot = Some(self.predict(&pattern, gamma));
+            }
+            return out;
+        }
+        let alpha = &self.params.choice;
+        let x_state = S::norm(state);
+        let uncommitted = self.uncommitted_score([x_state, S::ONE, S::ONE.sat_add(S::ONE)], gamma);
+        for (_, slot) in out
+            .iter_mut()
+            .enumerate()
+            .filter(|(a, _)| valid.contains(*a))
+        {
+            *slot = Some(Choice {
+                winner: Winner::Uncommitted,
+                value: uncommitted,
+            });
+        }
+        for (j, node) in self.nodes.iter().enumerate() {
+            let mut shared = S::ZERO;
+            if gamma[0] > S::ZERO {
+                let (ov, nw) = S::overlap_and_norm(state, &node.state);
+                shared = shared.sat_add(choice_term(gamma[0], ov, alpha[0], nw));
+            }
+            let action_norm = S::norm(&node.action);
+            let reward_term = if gamma[2] > S::ZERO {
+                let nw = S::norm(&node.reward);
+                choice_term(gamma[2], nw, alpha[2], nw)
+            } else {
+                S::ZERO
+            };
+            for (a, slot) in out.iter_mut().enumerate() {
+                let Some(best) = slot else { continue };
+                let mut t = shared;
+                if gamma[1] > S::ZERO {
+                    t = t.sat_add(choice_term(gamma[1], node.action[a], alpha[1], action_norm));
+                }
+                if gamma[2] > S::ZERO {
+                    t = t.sat_add(reward_term);
+                }
+                let beats = match best.winner {
+                    Winner::Uncommitted => t >= best.value,
+                    Winner::Committed(_) => t > best.value,
+                };
+                if beats {
+                    *best = Choice {
+                        winner: Winner::Committed(j),
+                        value: t,
+                    };
+                }
+            }
+        }
+        out
+    }
+
+    /// A learning presentation (spec §4): search, resonance or reset with match tracking,
+    /// template learning, node creation, and the capacity policy when full.
+    pub fn learn(&mut self, pattern: &Pattern<S, STATE, ACTION>, gamma: &[S; 3]) -> LearnOutcome {
+        let mut scores = [S::ZERO; CAP];
+        let uncommitted = self.score_all(pattern, gamma, &mut scores);
+        let input_norms = input_norms(pattern);
+        let mut vigilance = self.params.vigilance;
+        let mut previous = None;
+        loop {
+            let choice = best_after(&scores[..self.nodes.len()], uncommitted, previous);
+            let Winner::Committed(j) = choice.winner else {
+                return self.commit(pattern);
+            };
+            let m = self.matches(j, pattern, &input_norms);
+            if passes(&m, &vigilance) {
+                self.learn_template(j, pattern);
+                return LearnOutcome::Resonated { index: j };
+            }
+            if self.params.overwrite && m[0] >= S::ONE {
+                self.write_node(j, pattern);
+                self.stats.overwrites = self.stats.overwrites.saturating_add(1);
+                return LearnOutcome::Overwritten { index: j };
+            }
+            // Not every channel passed: if the state channel did, the failure came from the
+            // action or reward channel, and match tracking raises the state vigilance.
+            if m[0] >= vigilance[0] {
+                vigilance[0] = m[0].sat_add(self.params.match_tracking).fuzzy_and(S::ONE);
+            }
+            previous = Some((choice.value, j));
+        }
+    }
+
+    /// Reinforces node `index`: c ← c + η(1 − c) (spec §8). Does nothing for an unknown index.
+    pub fn reinforce(&mut self, index: usize) {
+        let eta = self.params.reinforce;
+        if let Some(node) = self.nodes.get_mut(index) {
+            let c = node.confidence;
+            node.confidence = c.sat_add(eta.sat_mul(S::ONE.sat_sub(c))).clamp01();
+        }
+    }
+
+    /// Penalizes node `index`: c ← c − ζc (spec §8). Does nothing for an unknown index.
+    pub fn penalize(&mut self, index: usize) {
+        let zeta = self.params.penalize;
+        if let Some(node) = self.nodes.get_mut(index) {
+            let c = node.confidence;
+            node.confidence = c.sat_sub(zeta.sat_mul(c)).clamp01();
+        }
+    }
+
+    /// Ends a step: decays every confidence, c ← c − δc, and advances the step clock (spec §8).
+    /// The agents call it once per sense-act-learn step.
+    pub fn end_step(&mut self) {
+        let delta = self.params.decay;
+        for node in self.nodes.iter_mut() {
+            let c = node.confidence;
+            node.confidence = c.sat_sub(delta.sat_mul(c)).clamp01();
+        }
+        self.clock = self.clock.wrapping_add(1);
+    }
+
+    /// Removes every node whose confidence is below the prune threshold τ (spec §8 item 4), keeping
+    /// the order of the others. Returns how many were removed. Indices of later nodes shift.
+    pub fn prune(&mut self) -> usize {
+        let tau = self.params.prune_threshold;
+        let before = self.nodes.len();
+        self.nodes.retain(|n| n.confidence >= tau);
+        let removed = before - self.nodes.len();
+        self.stats.pruned = self.stats.pruned.saturating_add(removed as u32);
+        removed
+    }
+
+    /// Choice values of every committed node into `scores`; returns the uncommitted node's.
+    fn score_all(
+        &self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        gamma: &[S; 3],
+        scores: &mut [S; CAP],
+    ) -> S {
+        let alpha = &self.params.choice;
+        for (score, node) in scores.iter_mut().zip(self.nodes.iter()) {
+            let o = overlaps(node, pattern, gamma);
+            *score = (0..3)
+                .filter(|&k| gamma[k] > S::ZERO)
+                .fold(S::ZERO, |t, k| {
+                    t.sat_add(choice_term(gamma[k], o.overlap[k], alpha[k], o.norm[k]))
+                });
+        }
+        self.uncommitted_score(input_norms(pattern), gamma)
+    }
+
+    /// The choice value of the all-ones uncommitted node for inputs of norms `x_norms`.
+    fn uncommitted_score(&self, x_norms: [S; 3], gamma: &[S; 3]) -> S {
+        let alpha = &self.params.choice;
+        let widths = [width::<S>(STATE), width::<S>(ACTION), width::<S>(2)];
+        (0..3)
+            .filter(|&k| gamma[k] > S::ZERO)
+            .fold(S::ZERO, |t, k| {
+                t.sat_add(choice_term(gamma[k], x_norms[k], alpha[k], widths[k]))
+            })
+    }
+
+    /// The match values m_k of node `j` for `pattern` (Eq. 3).
+    fn matches(&self, j: usize, pattern: &Pattern<S, STATE, ACTION>, x_norms: &[S; 3]) -> [S; 3] {
+        let Some(node) = self.nodes.get(j) else {
+            return [S::ONE; 3];
+        };
+        let o = overlaps(node, pattern, &[S::ONE; 3]);
+        [0, 1, 2].map(|k| S::match_ratio(o.overlap[k], x_norms[k]))
+    }
+
+    /// Template learning, Eq. (4), on node `j`.
+    fn learn_template(&mut self, j: usize, pattern: &Pattern<S, STATE, ACTION>) {
+        let beta = self.params.learning_rate;
+        let clock = self.clock;
+        let Some(node) = self.nodes.get_mut(j) else {
+            return;
+        };
+        learn_channel(&mut node.state, &pattern.state, beta[0]);
+        learn_channel(&mut node.action, &pattern.action, beta[1]);
+        learn_channel(&mut node.reward, &pattern.reward, beta[2]);
+        node.last_used = clock;
+        debug_assert!(node.is_well_formed());
+    }
+
+    /// Replaces node `j` by a fresh node holding `pattern`.
+    fn write_node(&mut self, j: usize, pattern: &Pattern<S, STATE, ACTION>) {
+        let fresh = self.fresh_node(pattern);
+        if let Some(node) = self.nodes.get_mut(j) {
+            *node = fresh;
+        }
+    }
+
+    fn fresh_node(&self, pattern: &Pattern<S, STATE, ACTION>) -> Category<S, STATE, ACTION> {
+        Category {
+            state: pattern.state,
+            action: pattern.action,
+            reward: pattern.reward,
+            confidence: self.params.initial_confidence,
+            last_used: self.clock,
+        }
+    }
+
+    /// The uncommitted node won: commit the pattern, or apply the capacity policy.
+    fn commit(&mut self, pattern: &Pattern<S, STATE, ACTION>) -> LearnOutcome {
+        let fresh = self.fresh_node(pattern);
+        let index = self.nodes.len();
+        if self.nodes.push(fresh).is_ok() {
+            return LearnOutcome::Committed { index };
+        }
+        let victim = match self.params.on_capacity {
+            CapacityPolicy::RefuseToLearn => None,
+            CapacityPolicy::EvictLowestConfidence => self.eviction_victim(),
+        };
+        let Some(index) = victim else {
+            self.stats.drops = self.stats.drops.saturating_add(1);
+            return LearnOutcome::Dropped;
+        };
+        let confidence = self.nodes.get(index).map_or(0.0, |n| n.confidence.to_f32());
+        self.write_node(index, pattern);
+        self.stats.evictions = self.stats.evictions.saturating_add(1);
+        LearnOutcome::Evicted { index, confidence }
+    }
+
+    /// The node to evict: lowest confidence, then least recently used, then lowest index; never a
+    /// node used in the current step.
+    fn eviction_victim(&self) -> Option<usize> {
+        let clock = self.clock;
+        let mut victim: Option<(usize, S, u32)> = None;
+        for (j, node) in self.nodes.iter().enumerate() {
+            if node.last_used == clock {
+                continue;
+            }
+            let better = match victim {
+                None => true,
+                Some((_, c, used)) => {
+                    node.confidence < c || (node.confidence == c && node.last_used < used)
+                }
+            };
+            if better {
+                victim = Some((j, node.confidence, node.last_used));
+            }
+        }
+        victim.map(|(j, _, _)| j)
+    }
+}
+
+/// γ · overlap / (α + norm): one channel's term of Eq. (1).
+#[inline]
+fn choice_term<S: Scalar>(gamma: S, overlap: S, alpha: S, norm: S) -> S {
+    gamma.sat_mul(overlap.sat_div(alpha.sat_add(norm)))
+}
+
+/// A field width as a scalar (the norm of an all-ones template).
+fn width<S: Scalar>(n: usize) -> S {
+    (0..n).fold(S::ZERO, |acc, _| acc.sat_add(S::ONE))
+}
+
+/// |x_k| for the three channels.
+fn input_norms<S: Scalar, const STATE: usize, const ACTION: usize>(
+    pattern: &Pattern<S, STATE, ACTION>,
+) -> [S; 3] {
+    [
+        S::norm(&pattern.state),
+        S::norm(&pattern.action),
+        S::norm(&pattern.reward),
+    ]
+}
+
+/// Overlaps and template norms of `node` for `pattern`, on the channels with `gamma_k > 0`.
+fn overlaps<S: Scalar, const STATE: usize, const ACTION: usize>(
+    node: &Category<S, STATE, ACTION>,
+    pattern: &Pattern<S, STATE, ACTION>,
+    gamma: &[S; 3],
+) -> Overlaps<S> {
+    let mut o = Overlaps {
+        overlap: [S::ZERO; 3],
+        norm: [S::ZERO; 3],
+    };
+    if gamma[0] > S::ZERO {
+        (o.overlap[0], o.norm[0]) = S::overlap_and_norm(&pattern.state, &node.state);
+    }
+    if gamma[1] > S::ZERO {
+        (o.overlap[1], o.norm[1]) = S::overlap_and_norm(&pattern.action, &node.action);
+    }
+    if gamma[2] > S::ZERO {
+        (o.overlap[2], o.norm[2]) = S::overlap_and_norm(&pattern.reward, &node.reward);
+    }
+    o
+}
+
+fn passes<S: Scalar>(m: &[S; 3], rho: &[S; 3]) -> bool {
+    m.iter().zip(rho).all(|(m, r)| m >= r)
+}
+
+/// w ← (1 − β)w + β(x ∧ w), Eq. (4).
+fn learn_channel<S: Scalar>(w: &mut [S], x: &[S], beta: S) {
+    let keep = S::ONE.sat_sub(beta);
+    for (wi, &xi) in w.iter_mut().zip(x) {
+        let old = *wi;
+        *wi = keep
+            .sat_mul(old)
+            .sat_add(beta.sat_mul(xi.fuzzy_and(old)))
+            .clamp01();
+        debug_assert!(*wi <= old, "fuzzy-ART learning never increases a weight");
+    }
+}
+
+/// The best node in search order strictly after `previous` = (T, index): the largest T, ties by
+/// lowest index, the uncommitted node ranking after every committed node of equal T.
+fn best_after<S: Scalar>(scores: &[S], uncommitted: S, previous: Option<(S, usize)>) -> Choice<S> {
+    let after = |t: S, j: usize| match previous {
+        None => true,
+        Some((tp, jp)) => t < tp || (t == tp && j > jp),
+    };
+    let mut best_committed: Option<(S, usize)> = None;
+    for (j, &t) in scores.iter().enumerate() {
+        if after(t, j) && best_committed.is_none_or(|(bt, _)| t > bt) {
+            best_committed = Some((t, j));
+        }
+    }
+    match best_committed {
+        Some((t, j)) if t >= uncommitted => Choice {
+            winner: Winner::Committed(j),
+            value: t,
+        },
+        _ => Choice {
+            winner: Winner::Uncommitted,
+            value: uncommitted,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::{InputPolicy, one_hot};
+    use crate::params::Params;
+
+    /// A minefield-shaped state: 5 sonar values, their complements, a one-hot bearing; |S| = 6.
+    fn minefield_state(sonar: [f32; 5], bearing: usize) -> [f32; 18] {
+        let mut s = [0.0; 18];
+        for (i, v) in sonar.iter().enumerate() {
+            s[i] = *v;
+            s[5 + i] = 1.0 - v;
+        }
+        s[10 + bearing] = 1.0;
+        s
+    }
+
+    fn pattern<const N: usize, const A: usize>(
+        s: &[f32; N],
+        a: usize,
+        q: f32,
+    ) -> Pattern<f32, N, A> {
+        let mut action = [0.0; A];
+        action[a] = 1.0;
+        Pattern::new(s, &action, &[q, 1.0 - q], InputPolicy::Reject).unwrap()
+    }
+
+    fn config() -> Config {
+        Params::delayed_reward().check().unwrap()
+    }
+
+    #[test]
+    fn choice_values_of_spec_section_3() {
+        let mut net = Falcon::<f32, 18, 5, 4>::new(&config());
+        let s = minefield_state([0.25, 1.0, 0.5, 1.0 / 3.0, 0.1], 2);
+        let gamma = net.contribution();
+        let learned = pattern::<18, 5>(&s, 1, 0.7);
+        let query_same = Pattern {
+            reward: [1.0; 2],
+            ..learned
+        };
+        let t = net.predict(&query_same, &gamma);
+        assert_eq!(t.winner, Winner::Uncommitted);
+        assert!((t.value - 0.26379).abs() < 1e-5, "{}", t.value);
+        net.learn(&learned, &gamma);
+        let t = net.predict(&query_same, &gamma);
+        assert_eq!(t.winner, Winner::Committed(0));
+        assert!((t.value - 0.94635).abs() < 1e-5, "{}", t.value);
+        let query_other = Pattern {
+            action: one_hot(3),
+            ..query_same
+        };
+        let t = net.predict(&query_other, &gamma);
+        assert_eq!(t.winner, Winner::Committed(0));
+        assert!((t.value - 0.49180).abs() < 1e-5, "{}", t.value);
+    }
+
+    #[test]
+    fn fast_action_query_equals_one_prediction_per_action() {
+        let mut net = Falcon::<f32, 18, 5, 64>::new(&config());
+        let gamma = net.contribution();
+        let mut seed = 12345u32;
+        let mut next = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / 16_777_216.0
+        };
+        for i in 0..60 {
+            let sonar = [next(), next(), next(), next(), next()];
+            let s = minefield_state(sonar, i % 8);
+            net.learn(&pattern::<18, 5>(&s, i % 5, next()), &gamma);
+        }
+        assert!(net.len() > 5);
+        for i in 0..40 {
+            let s = minefield_state([next(), next(), next(), next(), next()], i % 8);
+            let state = Pattern::<f32, 18, 5>::new(&s, &[0.0; 5], &[0.0; 2], InputPolicy::Reject)
+                .unwrap()
+                .state;
+            let valid = ActionSet::from_mask(0b11111 & !(1 << (i % 5)));
+            let fast = net.predict_actions(&state, valid, &gamma);
+            for (a, fast) in fast.iter().enumerate() {
+                let slow = valid.contains(a).then(|| {
+                    net.predict(
+                        &Pattern {
+                            state,
+                            action: one_hot(a),
+                            reward: [1.0; 2],
+                        },
+                        &gamma,
+                    )
+                });
+                assert_eq!(*fast, slow, "action {a}");
+            }
+        }
+    }
+
+    #[test]
+    fn same_state_other_action_creates_a_node_by_match_tracking() {
+        let mut net = Falcon::<f32, 18, 5, 8>::new(&config());
+        let gamma = net.contribution();
+        let s = minefield_state([0.5, 0.5, 0.25, 1.0, 0.2], 0);
+        assert_eq!(
+            net.learn(&pattern::<18, 5>(&s, 2, 0.8), &gamma),
+            LearnOutcome::Committed { index: 0 }
+        );
+        // Node 0 wins on the state (T = 0.4918 > 0.2638) but its action template fails the
+        // action vigilance (m = 0 < 0.2): reset, ρ1 ← 1 + ψ capped at 1, the uncommitted node wins.
+        assert_eq!(
+            net.learn(&pattern::<18, 5>(&s, 4, 0.8), &gamma),
+            LearnOutcome::Committed { index: 1 }
+        );
+        // The same state and action again resonates with the node that codes it.
+        assert_eq!(
+            net.learn(&pattern::<18, 5>(&s, 4, 0.6), &gamma),
+            LearnOutcome::Resonated { index: 1 }
+        );
+        // With β = 1 the reward template becomes (min Q, 1 − max Q) = (0.6, 0.2).
+        let w = net.categories()[1].reward_template();
+        assert!((w[0] - 0.6).abs() < 1e-6 && (w[1] - 0.2).abs() < 1e-6);
+    }
+
+    #[test]
+    fn reward_mismatch_raises_state_vigilance_past_a_generalized_node() {
+        let mut net = Falcon::<f32, 2, 1, 8>::new(&config());
+        let gamma = net.contribution();
+        // A node generalized over a box of states.
+        net.learn(&pattern::<2, 1>(&[0.5, 0.5], 0, 0.9), &gamma);
+        assert_eq!(
+            net.learn(&pattern::<2, 1>(&[0.4, 0.6], 0, 0.9), &gamma),
+            LearnOutcome::Resonated { index: 0 }
+        );
+        // A low Q at the same kind of state fails the reward vigilance 0.5: match tracking sets
+        // ρ1 = m1 + ψ, so the generalized node cannot take it and a new node is committed.
+        let out = net.learn(&pattern::<2, 1>(&[0.4, 0.6], 0, 0.1), &gamma);
+        assert_eq!(out, LearnOutcome::Committed { index: 1 });
+        let w = net.categories()[0].reward_template();
+        assert!((w[0] - 0.9).abs() < 1e-6 && (w[1] - 0.1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn perfect_state_overwrite_option() {
+        let mut p = Params::delayed_reward();
+        p.overwrite_on_perfect_state_match = true;
+        let mut net = Falcon::<f32, 4, 5, 8>::new(&p.check().unwrap());
+        let gamma = net.contribution();
+        let s = [0.3, 0.7, 0.6, 0.4];
+        net.learn(&pattern::<4, 5>(&s, 0, 0.9), &gamma);
+        // Node 0 wins (T = 0.5·2/2.1 = 0.476 against 0.5·2/4.1 + 0.5/5.1 = 0.342), matches the
+        // state perfectly and fails on the action: the option overwrites it.
+        let out = net.learn(&pattern::<4, 5>(&s, 1, 0.9), &gamma);
+        assert_eq!(out, LearnOutcome::Overwritten { index: 0 });
+        assert_eq!(net.len(), 1);
+        assert_eq!(
+            net.categories()[0].action_template(),
+            &[0.0, 1.0, 0.0, 0.0, 0.0]
+        );
+        assert_eq!(net.stats().overwrites, 1);
+    }
+
+    fn distinct_patterns() -> impl Iterator<Item = Pattern<f32, 2, 1>> {
+        (0..10).map(|i| pattern::<2, 1>(&[i as f32 / 10.0, 1.0 - i as f32 / 10.0], 0, 0.5))
+    }
+
+    #[test]
+    fn capacity_one_and_two_are_never_exceeded() {
+        let mut p = Params::delayed_reward();
+        p.vigilance = [0.99, 0.2, 0.5];
+        let config = p.check().unwrap();
+        let mut one = Falcon::<f32, 2, 1, 1>::new(&config);
+        let mut two = Falcon::<f32, 2, 1, 2>::new(&config);
+        let gamma = one.contribution();
+        for (i, x) in distinct_patterns().enumerate() {
+            let a = one.learn(&x, &gamma);
+            let b = two.learn(&x, &gamma);
+            one.end_step();
+            two.end_step();
+            assert!(one.len() <= 1 && two.len() <= 2);
+            if i >= 2 {
+                assert!(matches!(a, LearnOutcome::Evicted { index: 0, .. }), "{a:?}");
+                assert!(matches!(b, LearnOutcome::Evicted { .. }), "{b:?}");
+            }
+        }
+        assert_eq!(one.stats().evictions, 9);
+        assert_eq!(two.stats().evictions, 8);
+    }
+
+    #[test]
+    fn eviction_takes_lowest_confidence_then_least_recent() {
+        let mut p = Params::delayed_reward();
+        p.vigilance = [0.99, 0.2, 0.5];
+        let mut net = Falcon::<f32, 2, 1, 3>::new(&p.check().unwrap());
+        let gamma = net.contribution();
+        let xs: std::vec::Vec<_> = distinct_patterns().collect();
+        for x in &xs[..3] {
+            net.learn(x, &gamma);
+            net.end_step();
+        }
+        // All three have confidence 0.5 decayed by their age; node 0 is oldest and lowest.
+        net.reinforce(0);
+        // Now node 1 has the lowest confidence.
+        assert!(matches!(
+            net.learn(&xs[3], &gamma),
+            LearnOutcome::Evicted { index: 1, .. }
+        ));
+        // Equal confidences: the least recently used goes. Make nodes 0 and 2 equal.
+        let mut q = Params::delayed_reward();
+        q.vigilance = [0.99, 0.2, 0.5];
+        q.confidence.decay = 0.0;
+        let mut net = Falcon::<f32, 2, 1, 2>::new(&q.check().unwrap());
+        net.learn(&xs[0], &gamma);
+        net.end_step();
+        net.learn(&xs[1], &gamma);
+        net.end_step();
+        // Node 0 is used again and becomes more recent than node 1; both keep confidence 0.5.
+        assert_eq!(
+            net.learn(&xs[0], &gamma),
+            LearnOutcome::Resonated { index: 0 }
+        );
+        net.end_step();
+        assert!(matches!(
+            net.learn(&xs[5], &gamma),
+            LearnOutcome::Evicted { index: 1, .. }
+        ));
+    }
+
+    #[test]
+    fn nodes_used_in_the_current_step_are_not_evicted() {
+        let mut p = Params::delayed_reward();
+        p.vigilance = [0.99, 0.2, 0.5];
+        let mut net = Falcon::<f32, 2, 1, 1>::new(&p.check().unwrap());
+        let gamma = net.contribution();
+        let xs: std::vec::Vec<_> = distinct_patterns().collect();
+        net.learn(&xs[0], &gamma);
+        // Same step: the only node was just committed, so nothing can be evicted.
+        assert_eq!(net.learn(&xs[5], &gamma), LearnOutcome::Dropped);
+        assert_eq!(net.stats().drops, 1);
+        net.end_step();
+        assert!(matches!(
+            net.learn(&xs[5], &gamma),
+            LearnOutcome::Evicted { index: 0, .. }
+        ));
+    }
+
+    #[test]
+    fn refuse_to_learn_drops_when_full() {
+        let mut p = Params::delayed_reward();
+        p.vigilance = [0.99, 0.2, 0.5];
+        p.on_capacity = CapacityPolicy::RefuseToLearn;
+        let mut net = Falcon::<f32, 2, 1, 2>::new(&p.check().unwrap());
+        let gamma = net.contribution();
+        let outcomes: std::vec::Vec<_> =
+            distinct_patterns().map(|x| net.learn(&x, &gamma)).collect();
+        assert_eq!(outcomes[2], LearnOutcome::Dropped);
+        assert_eq!(net.len(), 2);
+        assert_eq!(net.stats().drops, 8);
+    }
+
+    #[test]
+    fn confidence_updates_and_pruning() {
+        let mut net = Falcon::<f32, 2, 1, 4>::new(&config());
+        let gamma = net.contribution();
+        net.learn(&pattern::<2, 1>(&[0.1, 0.9], 0, 0.5), &gamma);
+        net.learn(&pattern::<2, 1>(&[0.9, 0.1], 0, 0.5), &gamma);
+        assert_eq!(net.len(), 2);
+        net.reinforce(0); // 0.5 + 0.5·0.5 = 0.75
+        net.penalize(1); // 0.5 − 0.2·0.5 = 0.4
+        net.end_step(); // × 0.9995
+        let c: std::vec::Vec<f32> = net.categories().iter().map(|n| n.confidence()).collect();
+        assert!((c[0] - 0.75 * 0.9995).abs() < 1e-6 && (c[1] - 0.4 * 0.9995).abs() < 1e-6);
+        for _ in 0..5 {
+            net.penalize(1);
+        }
+        // 0.4·0.9995·0.8^5 ≈ 0.131 ≥ τ: nothing pruned yet.
+        assert_eq!(net.prune(), 0);
+        for _ in 0..15 {
+            net.penalize(1);
+        }
+        // 0.4·0.9995·0.8^20 ≈ 0.0046 < τ = 0.01.
+        assert_eq!(net.prune(), 1);
+        assert_eq!(net.len(), 1);
+        assert_eq!(net.stats().pruned, 1);
+        assert!((net.categories()[0].confidence() - 0.75 * 0.9995).abs() < 1e-6);
+    }
+
+    #[test]
+    fn learning_never_increases_weights_and_keeps_them_in_the_unit_range() {
+        let mut net = Falcon::<f32, 18, 5, 32>::new(&config());
+        let gamma = net.contribution();
+        let mut seed = 99u32;
+        let mut next = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / 16_777_216.0
+        };
+        for i in 0..500 {
+            let before = net.clone();
+            let s = minefield_state([next(), next(), next(), next(), next()], i % 8);
+            let out = net.learn(&pattern::<18, 5>(&s, i % 5, next()), &gamma);
+            if let LearnOutcome::Resonated { index } = out {
+                let (old, new) = (&before.categories()[index], &net.categories()[index]);
+                assert!(old.state.iter().zip(&new.state).all(|(o, n)| n <= o));
+                assert!(old.reward.iter().zip(&new.reward).all(|(o, n)| n <= o));
+            }
+            assert!(net.categories().iter().all(Category::is_well_formed));
+            assert!(net.len() <= 32);
+        }
+    }
+
+    #[test]
+    fn vigilance_one_and_zero() {
+        // ρ = 1 on every channel: only identical patterns share a node.
+        let mut p = Params::delayed_reward();
+        p.vigilance = [1.0; 3];
+        let mut strict = Falcon::<f32, 2, 1, 16>::new(&p.check().unwrap());
+        // ρ = 0: no reset ever happens, the winner of the competition always learns.
+        p.vigilance = [0.0; 3];
+        let mut lax = Falcon::<f32, 2, 1, 16>::new(&p.check().unwrap());
+        let gamma = strict.contribution();
+        for x in distinct_patterns() {
+            strict.learn(&x, &gamma);
+            let winner = lax.predict(&Pattern { ..x }, &gamma).winner;
+            match (winner, lax.learn(&x, &gamma)) {
+                (Winner::Committed(j), LearnOutcome::Resonated { index }) => assert_eq!(j, index),
+                (Winner::Uncommitted, LearnOutcome::Committed { .. }) => {}
+                other => panic!("search went past the winner: {other:?}"),
+            }
+        }
+        assert_eq!(strict.len(), 10);
+        assert!(lax.len() < 10);
+    }
+
+    #[test]
+    fn memory_is_weights_plus_a_constant() {
+        use core::mem::size_of;
+        // One minefield node: 25 template values, a confidence and a last-used step.
+        assert_eq!(size_of::<Category<f32, 18, 5>>(), 25 * 4 + 4 + 4);
+        let per_node = size_of::<Category<f32, 18, 5>>();
+        let n64 = size_of::<Falcon<f32, 18, 5, 64>>();
+        let n256 = size_of::<Falcon<f32, 18, 5, 256>>();
+        assert_eq!(n256 - n64, 192 * per_node);
+        let overhead = n64 - 64 * per_node;
+        assert!(overhead <= 128, "constant part is {overhead} bytes");
+    }
+}

@@ -1,0 +1,467 @@
+//! TD-FALCON: the sense-act-learn loop with temporal-difference value estimation (spec §6).
+//!
+//! [`TdFalcon`] wraps a [`Falcon`] network and runs Table I of the paper, one step at a time:
+//!
+//! 1. [`TdFalcon::act`] senses the state S, predicts Q(S, a) for every valid action by presenting
+//!    S with the one-hot action and the reward field at (1, 1) (§6.2), chooses an action by the
+//!    exploration policy (§6.3) and caches S, a and Q(S, a);
+//! 2. the caller performs the action and observes the reward and what came next;
+//! 3. [`TdFalcon::learn`] computes the next-state value M, the new estimate Q_new by the TD rule
+//!    (§6.4), and presents (S, a, (Q_new, 1 − Q_new)) for learning (§6.5); a resonating node is
+//!    reinforced (§8); the step ends (confidence decay);
+//! 4. [`TdFalcon::end_trial`] decays ε after each trial.
+//!
+//! What came next is a [`Next`]: the task went on (`Continue`), it was cut off by a step limit
+//! (`Truncated`: not an MDP terminal state, so the target bootstraps from s' as usual), or it
+//! ended in a terminal outcome: `Success` (the target; M = 1 by default, essential per §12) or
+//! `Failure` (a mine; M = 0).
+//!
+//! Q-learning takes M = max Q(s', a') over the valid next actions. SARSA takes M = Q(s', a') for
+//! the a' the policy picks at s'; in the default on-policy mode that a' is kept and returned by
+//! the next `act` (spec §11 item 4).
+//!
+//! Every call validates its inputs before touching anything: an `Err` leaves the agent exactly as
+//! it was.
+
+use rand_core::Rng;
+
+use crate::error::{Channel, Error, InputError};
+use crate::field::{self, ActionSet, InputPolicy, Pattern};
+use crate::network::{Falcon, LearnOutcome, Winner};
+use crate::params::{Config, Exploration, QReadout, SarsaMode, TdRule};
+use crate::policy::{self, EpsilonSchedule};
+use crate::scalar::Scalar;
+use crate::td;
+
+/// What followed the action whose outcome [`TdFalcon::learn`] learns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Next<'a> {
+    /// The trial goes on in state `state`, where the actions `valid` are possible.
+    Continue {
+        /// The next state s'.
+        state: &'a [f32],
+        /// The actions valid in s'.
+        valid: ActionSet,
+    },
+    /// The trial was cut off (step limit) in state `state`; the TD target still bootstraps.
+    Truncated {
+        /// The last state s'.
+        state: &'a [f32],
+        /// The actions valid in s'.
+        valid: ActionSet,
+    },
+    /// A terminal success (the target): M = the success value.
+    Success,
+    /// A terminal failure (a mine): M = the failure value.
+    Failure,
+}
+
+/// What one learning step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepReport {
+    /// The action that was learned.
+    pub action: usize,
+    /// Q(s, a) as predicted by `act`.
+    pub q: f32,
+    /// The new estimate presented for learning.
+    pub q_new: f32,
+    /// The TD error r + γM − Q.
+    pub td_error: f32,
+    /// Whether the bounded rule's safety clamp acted.
+    pub clamped: bool,
+    /// What the learning presentation did.
+    pub outcome: LearnOutcome,
+}
+
+/// Counters of a TD-FALCON agent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TdStats {
+    /// Learning steps.
+    pub steps: u32,
+    /// Completed trials.
+    pub trials: u32,
+    /// Times the bounded rule's safety clamp acted (spec §6.4).
+    pub clamps: u32,
+}
+
+/// The cached (S, a, Q(S, a)) of the step in progress.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Pending<S, const STATE: usize> {
+    state: [S; STATE],
+    action: usize,
+    q: S,
+}
+
+/// TD parameters converted to the scalar.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TdConsts<S> {
+    rule: TdRule,
+    readout: QReadout,
+    sarsa: SarsaMode,
+    immediate_reward_as_q: bool,
+    learning_rate: S,
+    discount: S,
+    initial_q: S,
+    success_value: S,
+    failure_value: S,
+}
+
+/// A TD-FALCON agent (Q, BQ, S or BS by [`crate::TdParams::rule`]).
+///
+/// ```
+/// use falcon_core::{ActionSet, Next, Params, TdFalcon};
+/// use rand_core::SeedableRng;
+///
+/// let config = Params::delayed_reward().check().unwrap();
+/// let mut agent = TdFalcon::<f32, 4, 3, 16>::new(&config);
+/// let mut rng = rand_pcg::Pcg32::seed_from_u64(1);
+/// let s = [0.2, 0.8, 1.0, 0.0];
+/// let a = agent.act(&s, ActionSet::all(3), &mut rng).unwrap();
+/// let report = agent.learn(1.0, Next::Success, &mut rng).unwrap();
+/// // Q(s, a) was Q_0 = 0.5; the target step learns 0.5 + 0.5·(1 + 0.9·1 − 0.5)·(1 − 0.5) = 0.85.
+/// assert_eq!(report.action, a);
+/// assert!((report.q_new - 0.85).abs() < 1e-6);
+/// agent.end_trial();
+/// assert_eq!(agent.network().len(), 1);
+/// ```
+#[derive(Debug, Clone)]
+pub struct TdFalcon<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> {
+    net: Falcon<S, STATE, ACTION, CAP>,
+    td: TdConsts<S>,
+    exploration: Exploration,
+    epsilon: EpsilonSchedule,
+    input_policy: InputPolicy,
+    pending: Option<Pending<S, STATE>>,
+    next_action: Option<usize>,
+    stats: TdStats,
+}
+
+impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
+    TdFalcon<S, STATE, ACTION, CAP>
+{
+    /// An agent with an empty network.
+    pub fn new(config: &Config) -> Self {
+        let p = config.params();
+        let t = &p.td;
+        Self {
+            net: Falcon::new(config),
+            td: TdConsts {
+                rule: t.rule,
+                readout: t.readout,
+                sarsa: t.sarsa,
+                immediate_reward_as_q: t.immediate_reward_as_q,
+                learning_rate: S::from_f32(t.learning_rate),
+                discount: S::from_f32(t.discount),
+                initial_q: S::from_f32(t.initial_q),
+                success_value: S::from_f32(t.success_value),
+                failure_value: S::from_f32(t.failure_value),
+            },
+            exploration: p.exploration,
+            epsilon: EpsilonSchedule::new(&p.exploration),
+            input_policy: p.input_policy,
+            pending: None,
+            next_action: None,
+            stats: TdStats::default(),
+        }
+    }
+
+    /// The network.
+    pub fn network(&self) -> &Falcon<S, STATE, ACTION, CAP> {
+        &self.net
+    }
+
+    /// The current exploration rate ε (0 unless the policy is ε-greedy).
+    pub fn epsilon(&self) -> f32 {
+        self.epsilon.value()
+    }
+
+    /// Counters: steps, trials, clamp events.
+    pub fn stats(&self) -> TdStats {
+        self.stats
+    }
+
+    /// Q(state, a) for every action in `valid` (`None` for the others), as §6.2 predicts them.
+    pub fn q_values(
+        &self,
+        state: &[f32],
+        valid: ActionSet,
+    ) -> Result<[Option<f32>; ACTION], Error> {
+        let state = self.load_state(state)?;
+        let valid = valid.check(ACTION)?;
+        Ok(self.predict_q(&state, valid).map(|q| q.map(S::to_f32)))
+    }
+
+    /// Senses `state`, chooses an action among `valid` by the exploration policy (or takes the
+    /// SARSA action chosen at the previous step) and caches (S, a, Q(S, a)) for [`TdFalcon::learn`].
+    pub fn act<R: Rng + ?Sized>(
+        &mut self,
+        state: &[f32],
+        valid: ActionSet,
+        rng: &mut R,
+    ) -> Result<usize, Error> {
+        let state = self.load_state(state)?;
+        let valid = valid.check(ACTION)?;
+        let q = self.predict_q(&state, valid);
+        let action = match self.next_action.take().filter(|&a| valid.contains(a)) {
+            Some(a) => a,
+            None => self.choose(&q, rng)?,
+        };
+        let q_sa = q
+            .get(action)
+            .copied()
+            .flatten()
+            .unwrap_or(self.td.initial_q);
+        self.pending = Some(Pending {
+            state,
+            action,
+            q: q_sa,
+        });
+        Ok(action)
+    }
+
+    /// The greedy action in `state` (exact ties at random), with no exploration and no side
+    /// effect: for evaluating a trained network.
+    pub fn act_greedy<R: Rng + ?Sized>(
+        &self,
+        state: &[f32],
+        valid: ActionSet,
+        rng: &mut R,
+    ) -> Result<usize, Error> {
+        let state = self.load_state(state)?;
+        let q = self.predict_q(&state, valid.check(ACTION)?);
+        policy::greedy(&q, rng).ok_or(Error::Input(InputError::InvalidActionSet))
+    }
+
+    /// Learns the outcome of the action chosen by the last [`TdFalcon::act`]: reward `reward` in
+    /// `[0, 1]` and what came next (spec §6.6 steps 4-5).
+    pub fn learn<R: Rng + ?Sized>(
+        &mut self,
+        reward: f32,
+        next: Next<'_>,
+        rng: &mut R,
+    ) -> Result<StepReport, Error> {
+        let pending = self.pending.ok_or(Error::NoPendingAction)?;
+        let [r, _] = field::load_reward::<S>(reward, self.input_policy)?;
+        let m = match next {
+            Next::Success => self.td.success_value,
+            Next::Failure => self.td.failure_value,
+            Next::Continue { state, valid } | Next::Truncated { state, valid } => {
+                let state = self.load_state(state)?;
+                let valid = valid.check(ACTION)?;
+                let continues = matches!(next, Next::Continue { .. });
+                self.next_value(&state, valid, continues, rng)
+            }
+        };
+        let update = if self.td.immediate_reward_as_q {
+            td::TdUpdate {
+                q_new: r,
+                td_error: r.sat_sub(pending.q),
+                clamped: false,
+            }
+        } else {
+            td::update(
+                self.td.rule,
+                pending.q,
+                r,
+                m,
+                self.td.learning_rate,
+                self.td.discount,
+            )
+        };
+        let pattern = Pattern {
+            state: pending.state,
+            action: field::one_hot(pending.action),
+            reward: field::reward_vector(update.q_new),
+        };
+        let gamma = self.net.contribution();
+        let outcome = self.net.learn(&pattern, &gamma);
+        if let LearnOutcome::Resonated { index } = outcome {
+            self.net.reinforce(index);
+        }
+        self.net.end_step();
+        self.pending = None;
+        self.stats.steps = self.stats.steps.saturating_add(1);
+        if update.clamped {
+            self.stats.clamps = self.stats.clamps.saturating_add(1);
+        }
+        Ok(StepReport {
+            action: pending.action,
+            q: pending.q.to_f32(),
+            q_new: update.q_new.to_f32(),
+            td_error: update.td_error.to_f32(),
+            clamped: update.clamped,
+            outcome,
+        })
+    }
+
+    /// Ends a trial: decays ε (spec §6.3) and forgets any pending SARSA action.
+    pub fn end_trial(&mut self) {
+        self.epsilon.decay();
+        self.pending = None;
+        self.next_action = None;
+        self.stats.trials = self.stats.trials.saturating_add(1);
+    }
+
+    fn load_state(&self, state: &[f32]) -> Result<[S; STATE], InputError> {
+        field::load(state, Channel::State, self.input_policy)
+    }
+
+    /// Q(s, a) for the valid actions (spec §6.2).
+    fn predict_q(&self, state: &[S; STATE], valid: ActionSet) -> [Option<S>; ACTION] {
+        let gamma = self.net.contribution();
+        self.net
+            .predict_actions(state, valid, &gamma)
+            .map(|choice| {
+                choice.map(|c| {
+                    let template = match c.winner {
+                        Winner::Committed(j) => self.net.categories().get(j).map(|n| &n.reward),
+                        Winner::Uncommitted => None,
+                    };
+                    td::readout(self.td.readout, template, self.td.initial_q)
+                })
+            })
+    }
+
+    fn choose<R: Rng + ?Sized>(&self, q: &[Option<S>], rng: &mut R) -> Result<usize, Error> {
+        policy::select(&self.exploration, self.epsilon.value(), q, rng)
+            .ok_or(Error::Input(InputError::InvalidActionSet))
+    }
+
+    /// M at a non-terminal s': max Q (Q-learning) or Q(s', a') with a' from the policy (SARSA).
+    /// In on-policy SARSA a' is kept for the next step unless the trial was cut off.
+    fn next_value<R: Rng + ?Sized>(
+        &mut self,
+        state: &[S; STATE],
+        valid: ActionSet,
+        continues: bool,
+        rng: &mut R,
+    ) -> S {
+        let q = self.predict_q(state, valid);
+        if !self.td.rule.is_sarsa() {
+            return q
+                .iter()
+                .flatten()
+                .copied()
+                .reduce(S::max_of)
+                .unwrap_or(S::ZERO);
+        }
+        let Some(a) = policy::select(&self.exploration, self.epsilon.value(), &q, rng) else {
+            return S::ZERO;
+        };
+        if continues && self.td.sarsa == SarsaMode::OnPolicy {
+            self.next_action = Some(a);
+        }
+        q.get(a).copied().flatten().unwrap_or(S::ZERO)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+    use rand_core::SeedableRng;
+    use rand_pcg::Pcg32;
+
+    type Agent = TdFalcon<f32, 4, 3, 8>;
+    const S1: [f32; 4] = [0.2, 0.8, 1.0, 0.0];
+    const S2: [f32; 4] = [0.9, 0.1, 0.0, 1.0];
+
+    fn agent(rule: TdRule) -> Agent {
+        let mut p = Params::delayed_reward();
+        p.td.rule = rule;
+        p.exploration = Exploration::Greedy;
+        Agent::new(&p.check().unwrap())
+    }
+
+    #[test]
+    fn uncommitted_network_predicts_q0() {
+        let a = agent(TdRule::QLearning);
+        assert_eq!(a.q_values(&S1, ActionSet::all(3)).unwrap(), [Some(0.5); 3]);
+        let only_two = a.q_values(&S1, ActionSet::from_mask(0b100)).unwrap();
+        assert_eq!(only_two, [None, None, Some(0.5)]);
+    }
+
+    #[test]
+    fn learned_value_is_read_back() {
+        let mut a = agent(TdRule::QLearning);
+        let mut rng = Pcg32::seed_from_u64(5);
+        let act = a.act(&S1, ActionSet::from_mask(0b010), &mut rng).unwrap();
+        assert_eq!(act, 1);
+        // Q-learning to a mine: Q_new = clip(0.5 + 0.5(0 + 0.9·0 − 0.5)) = 0.25.
+        let r = a.learn(0.0, Next::Failure, &mut rng).unwrap();
+        assert_eq!(r.outcome, LearnOutcome::Committed { index: 0 });
+        assert!((r.q_new - 0.25).abs() < 1e-6);
+        let q = a.q_values(&S1, ActionSet::all(3)).unwrap();
+        assert!((q[1].unwrap() - 0.25).abs() < 1e-6);
+    }
+
+    #[test]
+    fn q_learning_bootstraps_from_the_best_valid_next_action() {
+        let mut a = agent(TdRule::QLearning);
+        let mut rng = Pcg32::seed_from_u64(5);
+        a.act(&S1, ActionSet::all(3), &mut rng).unwrap();
+        // M = max Q(S2, ·) = Q_0 = 0.5: Q_new = 0.5 + 0.5(0 + 0.9·0.5 − 0.5) = 0.475.
+        let next = Next::Continue {
+            state: &S2,
+            valid: ActionSet::all(3),
+        };
+        let r = a.learn(0.0, next, &mut rng).unwrap();
+        assert!((r.q_new - 0.475).abs() < 1e-6, "{r:?}");
+        // A truncated step bootstraps the same way.
+        a.act(&S2, ActionSet::all(3), &mut rng).unwrap();
+        let trunc = Next::Truncated {
+            state: &S1,
+            valid: ActionSet::all(3),
+        };
+        let r = a.learn(0.0, trunc, &mut rng).unwrap();
+        assert!(r.q_new > 0.0 && r.q_new < 0.5);
+    }
+
+    #[test]
+    fn on_policy_sarsa_executes_the_action_it_bootstrapped_from() {
+        let mut p = Params::delayed_reward();
+        p.td.rule = TdRule::Sarsa;
+        let mut a = Agent::new(&p.check().unwrap());
+        let mut rng = Pcg32::seed_from_u64(11);
+        for _ in 0..50 {
+            a.act(&S1, ActionSet::all(3), &mut rng).unwrap();
+            let next = Next::Continue {
+                state: &S2,
+                valid: ActionSet::all(3),
+            };
+            a.learn(0.3, next, &mut rng).unwrap();
+            let kept = a.next_action.expect("SARSA keeps a'");
+            assert_eq!(a.act(&S2, ActionSet::all(3), &mut rng).unwrap(), kept);
+            a.learn(0.0, Next::Failure, &mut rng).unwrap();
+            a.end_trial();
+        }
+    }
+
+    #[test]
+    fn bad_inputs_change_nothing() {
+        let mut a = agent(TdRule::BoundedQLearning);
+        let mut rng = Pcg32::seed_from_u64(1);
+        assert_eq!(
+            a.learn(0.5, Next::Success, &mut rng),
+            Err(Error::NoPendingAction)
+        );
+        let bad = [0.2, f32::NAN, 1.0, 0.0];
+        assert!(a.act(&bad, ActionSet::all(3), &mut rng).is_err());
+        assert!(a.act(&S1, ActionSet::from_mask(0), &mut rng).is_err());
+        assert!(a.act(&S1, ActionSet::from_mask(0b1000), &mut rng).is_err());
+        assert!(a.act(&S1[..3], ActionSet::all(3), &mut rng).is_err());
+        assert!(a.pending.is_none());
+        a.act(&S1, ActionSet::all(3), &mut rng).unwrap();
+        let before = a.clone();
+        assert!(a.learn(1.5, Next::Success, &mut rng).is_err());
+        assert!(a.learn(f32::INFINITY, Next::Success, &mut rng).is_err());
+        let next = Next::Continue {
+            state: &bad,
+            valid: ActionSet::all(3),
+        };
+        assert!(a.learn(0.5, next, &mut rng).is_err());
+        assert_eq!(a.pending, before.pending);
+        assert_eq!(a.network().categories(), before.network().categories());
+        assert_eq!(a.stats(), before.stats());
+    }
+}
