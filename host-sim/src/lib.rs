@@ -1,1 +1,23 @@
-//! placeholder
+//! # host-sim
+//!
+//! The host side of falcon: runs the minefield navigation experiments of Tan, Lu & Xiao (2008)
+//! with the agents of `falcon-core`, and reports learning curves as tables, JSON, CSV and charts.
+//!
+//! - [`agents`]: the five agents of the paper behind one trait, at a menu of capacities;
+//! - [`experiment`]: the protocol (independent seeded runs in parallel, 200-trial blocks);
+//! - [`report`]: the block table, JSON and CSV documents, learning-curve charts;
+//! - [`paper`]: every agent in both reward settings, with a Markdown report beside the paper's
+//!   claims;
+//! - [`plot`]: SVG and PNG line charts, in pure Rust;
+//! - [`reference`]: an independent `f64` implementation of FALCON written straight from the spec,
+//!   the judge of the optimized core.
+//!
+//! The command-line program (`cargo run --release -p host-sim -- --help`) wraps these.
+
+pub mod agents;
+pub mod cli;
+pub mod experiment;
+pub mod paper;
+pub mod plot;
+pub mod reference;
+pub mod report;

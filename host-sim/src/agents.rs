@@ -1,0 +1,211 @@
+//! The learners the simulator can run, behind one object-safe trait.
+//!
+//! A [`Learner`] plays the minefield one step at a time. The FALCON agents of `falcon-core` have
+//! their capacity in the type (`TdFalcon<f32, 18, 5, CAP>`), so the command line picks one of a
+//! menu of compiled capacities ([`CAPACITIES`]); [`build`] turns an [`AgentSpec`] into a boxed
+//! learner of the right type.
+
+use falcon_core::{ActionSet, Config, Next, Params, RFalcon, TdFalcon, TdRule};
+use minefield::{ACTIONS, Observation, Outcome, STATE_DIM, Step};
+use rand_pcg::Pcg32;
+
+/// The agents of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AgentKind {
+    /// R-FALCON, the reactive model (spec §5).
+    R,
+    /// Q-FALCON: threshold Q-learning.
+    Q,
+    /// BQ-FALCON: bounded Q-learning.
+    Bq,
+    /// S-FALCON: threshold SARSA.
+    S,
+    /// BS-FALCON: bounded SARSA.
+    Bs,
+}
+
+impl AgentKind {
+    /// All five, in the paper's order.
+    pub const ALL: [AgentKind; 5] = [Self::R, Self::Q, Self::Bq, Self::S, Self::Bs];
+
+    /// The paper's name (R-FALCON, BQ-FALCON, ...).
+    pub fn paper_name(self) -> &'static str {
+        match self {
+            Self::R => "R-FALCON",
+            Self::Q => "Q-FALCON",
+            Self::Bq => "BQ-FALCON",
+            Self::S => "S-FALCON",
+            Self::Bs => "BS-FALCON",
+        }
+    }
+
+    /// The TD rule, for the TD-FALCON agents.
+    pub fn td_rule(self) -> Option<TdRule> {
+        match self {
+            Self::R => None,
+            Self::Q => Some(TdRule::QLearning),
+            Self::Bq => Some(TdRule::BoundedQLearning),
+            Self::S => Some(TdRule::Sarsa),
+            Self::Bs => Some(TdRule::BoundedSarsa),
+        }
+    }
+}
+
+/// The compiled capacities (maximum committed nodes) the simulator offers.
+pub const CAPACITIES: [usize; 10] = [16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192];
+
+/// The default capacity: above what the unconstrained networks reach in the paper's protocol
+/// (3000 trials): 660-980 nodes for TD-FALCON with delayed reward (spec §12), and about 4500 for
+/// R-FALCON with delayed reward, whose penalty nodes keep growing (measured).
+pub const DEFAULT_CAPACITY: usize = 8192;
+
+/// What to build: the agent, its validated parameters and the capacity.
+#[derive(Debug, Clone, Copy)]
+pub struct AgentSpec {
+    /// Which agent.
+    pub kind: AgentKind,
+    /// The parameters (the TD rule is taken from `kind`).
+    pub config: Config,
+    /// The capacity, one of [`CAPACITIES`].
+    pub capacity: usize,
+}
+
+/// Counters a learner reports at the end of a block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct LearnerStats {
+    /// Committed category nodes.
+    pub nodes: usize,
+    /// Nodes evicted so far.
+    pub evictions: u32,
+    /// Patterns dropped so far.
+    pub drops: u32,
+    /// Bounded-rule clamp events so far.
+    pub clamps: u32,
+}
+
+/// A minefield learner, one step at a time.
+pub trait Learner: Send {
+    /// A trial starts at the current position of `env_reward` value (R-FALCON's r_{t−1}).
+    fn begin_trial(&mut self, start_reward: f32);
+    /// Chooses a move in `observation`.
+    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize;
+    /// Learns from the step the move produced.
+    fn learn(&mut self, step: &Step, rng: &mut Pcg32);
+    /// A trial ended.
+    fn end_trial(&mut self);
+    /// Node count and counters.
+    fn stats(&self) -> LearnerStats;
+}
+
+/// Builds the learner of `spec`; `None` if the capacity is not in the menu.
+pub fn build(spec: &AgentSpec) -> Option<Box<dyn Learner>> {
+    macro_rules! menu {
+        ($($cap:literal),*) => {
+            match spec.capacity {
+                $($cap => Some(build_with::<$cap>(spec)),)*
+                _ => None,
+            }
+        };
+    }
+    menu!(16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192)
+}
+
+fn build_with<const CAP: usize>(spec: &AgentSpec) -> Box<dyn Learner> {
+    match spec.kind.td_rule() {
+        None => Box::new(Reactive(Box::new(
+            RFalcon::<f32, STATE_DIM, ACTIONS, CAP>::new(&spec.config),
+        ))),
+        Some(rule) => {
+            let mut params: Params = *spec.config.params();
+            params.td.rule = rule;
+            let config = params.check().expect("the rule does not affect validity");
+            Box::new(Td(Box::new(TdFalcon::<f32, STATE_DIM, ACTIONS, CAP>::new(
+                &config,
+            ))))
+        }
+    }
+}
+
+fn valid(observation: &Observation) -> ActionSet {
+    ActionSet::from_mask(u32::from(observation.valid))
+}
+
+struct Td<const CAP: usize>(Box<TdFalcon<f32, STATE_DIM, ACTIONS, CAP>>);
+
+impl<const CAP: usize> Learner for Td<CAP> {
+    fn begin_trial(&mut self, _start_reward: f32) {}
+
+    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize {
+        self.0
+            .act(&observation.state, valid(observation), rng)
+            .expect("the minefield gives valid input")
+    }
+
+    fn learn(&mut self, step: &Step, rng: &mut Pcg32) {
+        let obs = &step.observation;
+        let next = match step.outcome {
+            Some(Outcome::Target) => Next::Success,
+            Some(Outcome::Mine) => Next::Failure,
+            Some(Outcome::Timeout) => Next::Truncated {
+                state: &obs.state,
+                valid: valid(obs),
+            },
+            None => Next::Continue {
+                state: &obs.state,
+                valid: valid(obs),
+            },
+        };
+        self.0
+            .learn(step.reward, next, rng)
+            .expect("the minefield gives valid input");
+    }
+
+    fn end_trial(&mut self) {
+        self.0.end_trial();
+    }
+
+    fn stats(&self) -> LearnerStats {
+        let net = self.0.network();
+        LearnerStats {
+            nodes: net.len(),
+            evictions: net.stats().evictions,
+            drops: net.stats().drops,
+            clamps: self.0.stats().clamps,
+        }
+    }
+}
+
+struct Reactive<const CAP: usize>(Box<RFalcon<f32, STATE_DIM, ACTIONS, CAP>>);
+
+impl<const CAP: usize> Learner for Reactive<CAP> {
+    fn begin_trial(&mut self, start_reward: f32) {
+        self.0
+            .begin_trial(start_reward)
+            .expect("rewards lie in [0, 1]");
+    }
+
+    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize {
+        self.0
+            .act(&observation.state, valid(observation), rng)
+            .expect("the minefield gives valid input")
+    }
+
+    fn learn(&mut self, step: &Step, _rng: &mut Pcg32) {
+        self.0
+            .learn(step.reward, step.terminated)
+            .expect("rewards lie in [0, 1]");
+    }
+
+    fn end_trial(&mut self) {}
+
+    fn stats(&self) -> LearnerStats {
+        let net = self.0.network();
+        LearnerStats {
+            nodes: net.len(),
+            evictions: net.stats().evictions,
+            drops: net.stats().drops,
+            clamps: 0,
+        }
+    }
+}

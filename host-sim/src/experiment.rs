@@ -1,0 +1,288 @@
+//! The experiment protocol of the paper (spec §7.6): independent runs of online trials, block
+//! statistics, means and spreads over runs.
+//!
+//! Each run has a fresh network and its own seeds, derived from the experiment seed and the run
+//! index only ([`run_seeds`]), so a run's result does not depend on how many threads execute the
+//! runs or in which order. Runs execute in parallel with rayon.
+//!
+//! Per block of trials and per run the simulator records the success, hit-mine and timeout rates,
+//! the normalized step of the successful trials (Σ steps / Σ shortest distance, the reference
+//! code's ratio of sums; the mean of the per-trial ratios is kept too) and the committed nodes at
+//! the end of the block. [`Summary`] averages the runs and keeps their minimum and maximum.
+
+use std::time::Instant;
+
+use minefield::{Config as FieldConfig, Minefield, Outcome};
+use rand_core::SeedableRng;
+use rand_pcg::Pcg32;
+use rayon::prelude::*;
+
+use crate::agents::{AgentSpec, LearnerStats, build};
+
+/// One experiment: an agent, a task, and the protocol.
+#[derive(Debug, Clone, Copy)]
+pub struct Experiment {
+    /// The agent.
+    pub agent: AgentSpec,
+    /// The minefield.
+    pub field: FieldConfig,
+    /// Trials per run.
+    pub trials: u32,
+    /// Independent runs.
+    pub runs: u32,
+    /// The experiment seed.
+    pub seed: u64,
+    /// Trials per block.
+    pub block: u32,
+}
+
+/// The seeds of run `run`: (minefield seed, agent RNG seed).
+///
+/// The minefield draws its layouts from `Pcg32::seed_from_u64(field)` (trial 1 is the layout of
+/// `Minefield::new`, later trials continue the stream); the agent draws from its own
+/// `Pcg32::seed_from_u64(agent)`.
+pub fn run_seeds(seed: u64, run: u32) -> (u64, u64) {
+    let base = seed.wrapping_add(u64::from(run).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    (base, base ^ 0xA5A5_A5A5_5A5A_5A5A)
+}
+
+/// The statistics of one block of one run.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct BlockStats {
+    /// First trial of the block (1-based).
+    pub first_trial: u32,
+    /// Last trial of the block.
+    pub last_trial: u32,
+    /// Fraction of trials that reached the target.
+    pub success: f64,
+    /// Fraction that hit a mine.
+    pub hit_mine: f64,
+    /// Fraction that ran out of steps.
+    pub timeout: f64,
+    /// Σ steps / Σ shortest distance over the successful trials (`None` if none succeeded).
+    pub normalized_step: Option<f64>,
+    /// Mean of steps / shortest distance over the successful trials.
+    pub normalized_step_mean: Option<f64>,
+    /// Steps taken in the block.
+    pub steps: u64,
+    /// Learner counters at the end of the block.
+    pub learner: LearnerStats,
+}
+
+/// The result of one run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RunResult {
+    /// Run index.
+    pub run: u32,
+    /// Its blocks in order.
+    pub blocks: Vec<BlockStats>,
+    /// Total steps.
+    pub steps: u64,
+    /// Seconds of one thread spent in this run.
+    pub seconds: f64,
+}
+
+#[derive(Default)]
+struct BlockAccumulator {
+    trials: u32,
+    success: u32,
+    mine: u32,
+    timeout: u32,
+    success_steps: u64,
+    success_distance: u64,
+    ratio_sum: f64,
+    steps: u64,
+}
+
+impl BlockAccumulator {
+    fn finish(self, first_trial: u32, last_trial: u32, learner: LearnerStats) -> BlockStats {
+        let n = f64::from(self.trials.max(1));
+        let has_success = self.success > 0 && self.success_distance > 0;
+        BlockStats {
+            first_trial,
+            last_trial,
+            success: f64::from(self.success) / n,
+            hit_mine: f64::from(self.mine) / n,
+            timeout: f64::from(self.timeout) / n,
+            normalized_step: has_success
+                .then(|| self.success_steps as f64 / self.success_distance as f64),
+            normalized_step_mean: has_success.then(|| self.ratio_sum / f64::from(self.success)),
+            steps: self.steps,
+            learner,
+        }
+    }
+}
+
+/// Runs one run of the experiment.
+pub fn run_one(exp: &Experiment, run: u32) -> RunResult {
+    let start = Instant::now();
+    let (field_seed, agent_seed) = run_seeds(exp.seed, run);
+    let mut env = Minefield::new(exp.field, field_seed).expect("the field config was validated");
+    let mut rng = Pcg32::seed_from_u64(agent_seed);
+    let mut learner = build(&exp.agent).expect("the capacity was validated");
+    let block = exp.block.max(1);
+    let mut blocks = Vec::new();
+    let mut acc = BlockAccumulator::default();
+    let mut total_steps = 0;
+    for trial in 1..=exp.trials {
+        let mut observation = if trial == 1 {
+            env.observation()
+        } else {
+            env.reset(None)
+        };
+        learner.begin_trial(env.current_reward());
+        let outcome = loop {
+            let action = learner.act(&observation, &mut rng);
+            let step = env.step(action).expect("agents choose valid actions");
+            learner.learn(&step, &mut rng);
+            observation = step.observation;
+            if let Some(outcome) = step.outcome {
+                break outcome;
+            }
+        };
+        learner.end_trial();
+        let steps = u64::from(env.steps());
+        acc.trials += 1;
+        acc.steps += steps;
+        total_steps += steps;
+        match outcome {
+            Outcome::Target => {
+                let sd = u64::from(env.shortest_distance());
+                acc.success += 1;
+                acc.success_steps += steps;
+                acc.success_distance += sd;
+                acc.ratio_sum += steps as f64 / sd.max(1) as f64;
+            }
+            Outcome::Mine => acc.mine += 1,
+            Outcome::Timeout => acc.timeout += 1,
+        }
+        if trial % block == 0 || trial == exp.trials {
+            let first = (trial - 1) / block * block + 1;
+            blocks.push(std::mem::take(&mut acc).finish(first, trial, learner.stats()));
+        }
+    }
+    RunResult {
+        run,
+        blocks,
+        steps: total_steps,
+        seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// Runs every run in parallel; `progress` is called once per finished run.
+pub fn run_all(exp: &Experiment, progress: &(dyn Fn() + Sync)) -> Vec<RunResult> {
+    let mut results: Vec<RunResult> = (0..exp.runs)
+        .into_par_iter()
+        .map(|run| {
+            let r = run_one(exp, run);
+            progress();
+            r
+        })
+        .collect();
+    results.sort_by_key(|r| r.run);
+    results
+}
+
+/// Mean, minimum and maximum over runs.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Spread {
+    /// Mean.
+    pub mean: f64,
+    /// Minimum.
+    pub min: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+impl Spread {
+    /// The spread of `values`; `None` when there are none.
+    pub fn of(values: impl IntoIterator<Item = f64>) -> Option<Self> {
+        let v: Vec<f64> = values.into_iter().collect();
+        if v.is_empty() {
+            return None;
+        }
+        Some(Self {
+            mean: v.iter().sum::<f64>() / v.len() as f64,
+            min: v.iter().copied().fold(f64::INFINITY, f64::min),
+            max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        })
+    }
+}
+
+/// One block averaged over runs.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct BlockSummary {
+    /// First trial of the block (1-based).
+    pub first_trial: u32,
+    /// Last trial.
+    pub last_trial: u32,
+    /// Success rate (mean over runs).
+    pub success: f64,
+    /// Hit-mine rate.
+    pub hit_mine: f64,
+    /// Timeout rate.
+    pub timeout: f64,
+    /// Normalized step (mean over the runs that had a success in the block).
+    pub normalized_step: Option<f64>,
+    /// Committed nodes at the end of the block.
+    pub nodes: f64,
+    /// Spread of the success rate across runs.
+    pub success_spread: Spread,
+    /// Spread of the node count across runs.
+    pub nodes_spread: Spread,
+    /// Spread of the normalized step across runs.
+    pub normalized_step_spread: Option<Spread>,
+    /// Evictions so far (mean over runs).
+    pub evictions: f64,
+    /// Bounded-rule clamp events so far (mean over runs).
+    pub clamps: f64,
+}
+
+/// Block summaries over runs.
+pub fn summarize(results: &[RunResult]) -> Vec<BlockSummary> {
+    let n_blocks = results.iter().map(|r| r.blocks.len()).min().unwrap_or(0);
+    (0..n_blocks)
+        .map(|b| {
+            let blocks: Vec<&BlockStats> = results.iter().map(|r| &r.blocks[b]).collect();
+            let spread = |f: &dyn Fn(&BlockStats) -> f64| {
+                Spread::of(blocks.iter().map(|s| f(s))).expect("at least one run")
+            };
+            let success = spread(&|s| s.success);
+            let nodes = spread(&|s| s.learner.nodes as f64);
+            let steps = Spread::of(blocks.iter().filter_map(|s| s.normalized_step));
+            BlockSummary {
+                first_trial: blocks[0].first_trial,
+                last_trial: blocks[0].last_trial,
+                success: success.mean,
+                hit_mine: spread(&|s| s.hit_mine).mean,
+                timeout: spread(&|s| s.timeout).mean,
+                normalized_step: steps.map(|s| s.mean),
+                nodes: nodes.mean,
+                success_spread: success,
+                nodes_spread: nodes,
+                normalized_step_spread: steps,
+                evictions: spread(&|s| f64::from(s.learner.evictions)).mean,
+                clamps: spread(&|s| f64::from(s.learner.clamps)).mean,
+            }
+        })
+        .collect()
+}
+
+/// Mean success over the trials `first..=last`, from block summaries whose blocks lie inside.
+pub fn mean_success(blocks: &[BlockSummary], first: u32, last: u32) -> Option<f64> {
+    let inside: Vec<&BlockSummary> = blocks
+        .iter()
+        .filter(|b| b.first_trial >= first && b.last_trial <= last)
+        .collect();
+    let trials: u32 = inside
+        .iter()
+        .map(|b| b.last_trial - b.first_trial + 1)
+        .sum();
+    (trials > 0).then(|| {
+        inside
+            .iter()
+            .map(|b| b.success * f64::from(b.last_trial - b.first_trial + 1))
+            .sum::<f64>()
+            / f64::from(trials)
+    })
+}

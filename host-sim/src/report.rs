@@ -1,0 +1,230 @@
+//! Reporting: the block table on the terminal, JSON and CSV files, and learning-curve charts.
+//!
+//! The JSON document has the shape other tools read:
+//! `{"config": {...}, "blocks": [{"first_trial": 1, "last_trial": 200, "success": 0.41,
+//! "hit_mine": 0.3, "timeout": 0.29, "normalized_step": 1.8, "nodes": 57.2, ...}, ...],
+//! "steps": 123456, "seconds": 1.23, "us_per_step": 2.5}`. Rates are fractions and every block
+//! value is a mean over runs; the block objects also carry the spread across runs
+//! (`success_min`, `success_max`, `nodes_min`, `nodes_max`), evictions and clamp events.
+//! `seconds` is the wall time; `us_per_step` is thread time per sense-act-learn step (the sum of
+//! the runs' times over the total steps), which does not depend on how many runs ran in parallel.
+
+use std::fmt::Write as _;
+use std::io;
+use std::path::Path;
+
+use serde_json::{Value, json};
+
+use crate::experiment::{BlockSummary, RunResult};
+use crate::plot::{Chart, Point, Series};
+
+/// Timing of an experiment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// Total sense-act-learn steps over all runs.
+    pub steps: u64,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// Thread seconds per step, in microseconds.
+    pub us_per_step: f64,
+}
+
+impl Timing {
+    /// The timing of a set of runs that took `wall_seconds`.
+    pub fn of(results: &[RunResult], wall_seconds: f64) -> Self {
+        let steps: u64 = results.iter().map(|r| r.steps).sum();
+        let thread_seconds: f64 = results.iter().map(|r| r.seconds).sum();
+        Self {
+            steps,
+            seconds: wall_seconds,
+            us_per_step: thread_seconds * 1e6 / steps.max(1) as f64,
+        }
+    }
+}
+
+/// The block table as text, one row per block.
+pub fn table(blocks: &[BlockSummary]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:>11}  {:>20}  {:>8}  {:>8}  {:>9}  {:>20}",
+        "trials", "success [min-max]", "hit-mine", "timeout", "norm.step", "nodes [min-max]"
+    );
+    for b in blocks {
+        let step = b
+            .normalized_step
+            .map_or_else(|| "-".to_string(), |s| format!("{s:.3}"));
+        let _ = writeln!(
+            out,
+            "{:>5}-{:<5}  {:>6.1}% [{:>5.1}-{:>5.1}]  {:>7.1}%  {:>7.1}%  {:>9}  {:>7.1} [{:>4.0}-{:>4.0}]",
+            b.first_trial,
+            b.last_trial,
+            100.0 * b.success,
+            100.0 * b.success_spread.min,
+            100.0 * b.success_spread.max,
+            100.0 * b.hit_mine,
+            100.0 * b.timeout,
+            step,
+            b.nodes,
+            b.nodes_spread.min,
+            b.nodes_spread.max,
+        );
+    }
+    out
+}
+
+/// The throughput line printed under the table.
+pub fn throughput(t: &Timing) -> String {
+    format!(
+        "{} steps in {:.2} s wall time; {:.2} us per sense-act-learn step per thread ({:.0} steps/s)",
+        t.steps,
+        t.seconds,
+        t.us_per_step,
+        t.steps as f64 / t.seconds.max(1e-9)
+    )
+}
+
+/// One block as a JSON object.
+fn block_json(b: &BlockSummary) -> Value {
+    json!({
+        "first_trial": b.first_trial,
+        "last_trial": b.last_trial,
+        "success": b.success,
+        "hit_mine": b.hit_mine,
+        "timeout": b.timeout,
+        "normalized_step": b.normalized_step,
+        "nodes": b.nodes,
+        "success_min": b.success_spread.min,
+        "success_max": b.success_spread.max,
+        "nodes_min": b.nodes_spread.min,
+        "nodes_max": b.nodes_spread.max,
+        "evictions": b.evictions,
+        "clamps": b.clamps,
+    })
+}
+
+/// The whole JSON document.
+pub fn to_json(config: Value, blocks: &[BlockSummary], timing: &Timing) -> Value {
+    json!({
+        "config": config,
+        "blocks": blocks.iter().map(block_json).collect::<Vec<_>>(),
+        "steps": timing.steps,
+        "seconds": timing.seconds,
+        "us_per_step": timing.us_per_step,
+    })
+}
+
+/// The blocks as CSV with a header line.
+pub fn to_csv(blocks: &[BlockSummary]) -> String {
+    let mut out = String::from(
+        "first_trial,last_trial,success,success_min,success_max,hit_mine,timeout,normalized_step,nodes,nodes_min,nodes_max,evictions,clamps\n",
+    );
+    for b in blocks {
+        let step = b
+            .normalized_step
+            .map_or_else(String::new, |s| s.to_string());
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            b.first_trial,
+            b.last_trial,
+            b.success,
+            b.success_spread.min,
+            b.success_spread.max,
+            b.hit_mine,
+            b.timeout,
+            step,
+            b.nodes,
+            b.nodes_spread.min,
+            b.nodes_spread.max,
+            b.evictions,
+            b.clamps
+        );
+    }
+    out
+}
+
+/// Writes `contents` to `path` through a temporary file and a rename, so a failed write never
+/// leaves a half-written file in place.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    std::fs::write(&tmp, contents)?;
+    std::fs::rename(&tmp, path)
+}
+
+/// Which quantity a learning-curve chart shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Curve {
+    /// Success rate in percent.
+    Success,
+    /// Normalized step.
+    NormalizedStep,
+    /// Committed nodes.
+    Nodes,
+}
+
+impl Curve {
+    /// All three, in the order of the paper's figures.
+    pub const ALL: [Curve; 3] = [Self::Success, Self::NormalizedStep, Self::Nodes];
+
+    /// The axis title.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Success => "success rate (%)",
+            Self::NormalizedStep => "normalized step",
+            Self::Nodes => "committed category nodes",
+        }
+    }
+
+    /// A short file-name stem.
+    pub fn stem(self) -> &'static str {
+        match self {
+            Self::Success => "success",
+            Self::NormalizedStep => "normalized-step",
+            Self::Nodes => "nodes",
+        }
+    }
+
+    fn point(self, b: &BlockSummary) -> Option<Point> {
+        let x = f64::from(b.last_trial);
+        match self {
+            Self::Success => Some(Point::with_spread(
+                x,
+                100.0 * b.success,
+                100.0 * b.success_spread.min,
+                100.0 * b.success_spread.max,
+            )),
+            Self::NormalizedStep => b
+                .normalized_step_spread
+                .map(|s| Point::with_spread(x, s.mean, s.min, s.max)),
+            Self::Nodes => Some(Point::with_spread(
+                x,
+                b.nodes,
+                b.nodes_spread.min,
+                b.nodes_spread.max,
+            )),
+        }
+    }
+}
+
+/// A learning-curve chart of several named experiments.
+pub fn chart(title: &str, curve: Curve, series: &[(String, &[BlockSummary])]) -> Chart {
+    let mut c = Chart::new(title, "trial", curve.label());
+    if curve == Curve::Success {
+        c.y_range = Some((0.0, 100.0));
+    }
+    c.series = series
+        .iter()
+        .map(|(name, blocks)| {
+            Series::new(
+                name.clone(),
+                blocks.iter().filter_map(|b| curve.point(b)).collect(),
+            )
+        })
+        .collect();
+    c
+}
