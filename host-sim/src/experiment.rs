@@ -36,6 +36,9 @@ pub struct Experiment {
     pub block: u32,
 }
 
+/// Stack size of the worker threads (bytes).
+const WORKER_STACK: usize = 64 << 20;
+
 /// The seeds of run `run`: (minefield seed, agent RNG seed).
 ///
 /// The minefield draws its layouts from `Pcg32::seed_from_u64(field)` (trial 1 is the layout of
@@ -171,6 +174,9 @@ pub fn run_one(exp: &Experiment, run: u32) -> RunResult {
 
 /// Runs every run in parallel; `progress` is called once per finished run.
 pub fn run_all(exp: &Experiment, progress: &(dyn Fn() + Sync)) -> Vec<RunResult> {
+    // Networks of the largest capacities are built on the worker's stack before they are boxed:
+    // give the workers room. Fails harmlessly if the pool already exists.
+    let _ = rayon::ThreadPoolBuilder::new().stack_size(WORKER_STACK).build_global();
     let mut results: Vec<RunResult> = (0..exp.runs)
         .into_par_iter()
         .map(|run| {
