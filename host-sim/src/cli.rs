@@ -32,6 +32,8 @@ pub enum Command {
     Run(RunArgs),
     /// Every agent in both reward settings: a Markdown report and the paper's figures.
     Paper(PaperArgs),
+    /// Run the core and the f64 reference implementation in lockstep and compare them.
+    Compare(crate::compare::CompareArgs),
 }
 
 /// The reward scheme of the task (spec §7.5).
@@ -207,6 +209,7 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Some(Command::Run(args)) => run(&args),
         Some(Command::Paper(args)) => crate::paper::paper(&args),
+        Some(Command::Compare(args)) => crate::compare::compare(&args),
         None => headline(),
     };
     match result {

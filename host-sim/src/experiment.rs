@@ -176,7 +176,9 @@ pub fn run_one(exp: &Experiment, run: u32) -> RunResult {
 pub fn run_all(exp: &Experiment, progress: &(dyn Fn() + Sync)) -> Vec<RunResult> {
     // Networks of the largest capacities are built on the worker's stack before they are boxed:
     // give the workers room. Fails harmlessly if the pool already exists.
-    let _ = rayon::ThreadPoolBuilder::new().stack_size(WORKER_STACK).build_global();
+    let _ = rayon::ThreadPoolBuilder::new()
+        .stack_size(WORKER_STACK)
+        .build_global();
     let mut results: Vec<RunResult> = (0..exp.runs)
         .into_par_iter()
         .map(|run| {

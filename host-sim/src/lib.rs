@@ -6,6 +6,7 @@
 //! - [`agents`]: the five agents of the paper behind one trait, at a menu of capacities;
 //! - [`experiment`]: the protocol (independent seeded runs in parallel, 200-trial blocks);
 //! - [`report`]: the block table, JSON and CSV documents, learning-curve charts;
+//! - [`compare`]: the core against the reference, in lockstep on the same trials;
 //! - [`paper`]: every agent in both reward settings, with a Markdown report beside the paper's
 //!   claims;
 //! - [`plot`]: SVG and PNG line charts, in pure Rust;
@@ -16,6 +17,7 @@
 
 pub mod agents;
 pub mod cli;
+pub mod compare;
 pub mod experiment;
 pub mod paper;
 pub mod plot;

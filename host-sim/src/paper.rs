@@ -1,8 +1,434 @@
-//! The `paper` command (filled in below).
+//! The `paper` command: all five agents in both reward settings, the figures of the paper
+//! (Figs. 2-7: success rate, normalized step and committed nodes against trials), the per-step
+//! times (Tables IV-V), and a Markdown report that prints the paper's claims beside our numbers
+//! and the numbers spec §12 measured with an independent implementation.
 
-use crate::cli::{CliError, PaperArgs};
+use std::fmt::Write as _;
+use std::path::Path;
 
-/// Runs every agent in both reward settings and writes the report.
-pub fn paper(_args: &PaperArgs) -> Result<(), CliError> {
-    Err(CliError("not yet".into()))
+use crate::agents::AgentKind;
+use crate::cli::{self, CliError, PaperArgs, Reward};
+use crate::experiment::{BlockSummary, mean_success};
+use crate::report::{self, Curve, Timing};
+
+/// The results of one agent in one setting.
+#[derive(Debug, Clone)]
+pub struct Entry {
+    /// The agent.
+    pub kind: AgentKind,
+    /// The setting.
+    pub reward: Reward,
+    /// Its blocks, averaged over runs.
+    pub blocks: Vec<BlockSummary>,
+    /// Its timing.
+    pub timing: Timing,
+}
+
+impl Entry {
+    /// The end of the first block whose mean success reaches `level`.
+    pub fn first_reaching(&self, level: f64) -> Option<u32> {
+        self.blocks
+            .iter()
+            .find(|b| b.success >= level)
+            .map(|b| b.last_trial)
+    }
+
+    /// Mean success over trials `first..=last`.
+    pub fn success(&self, first: u32, last: u32) -> Option<f64> {
+        mean_success(&self.blocks, first, last)
+    }
+
+    /// Nodes at the end of the block that ends at `trial` (or the last block before it).
+    pub fn nodes_at(&self, trial: u32) -> Option<f64> {
+        self.blocks
+            .iter()
+            .rev()
+            .find(|b| b.last_trial <= trial)
+            .map(|b| b.nodes)
+    }
+
+    /// Normalized step of the last block.
+    pub fn last_step(&self) -> Option<f64> {
+        self.blocks.last().and_then(|b| b.normalized_step)
+    }
+
+    /// Mean normalized step over the blocks after trial `after`.
+    pub fn step_after(&self, after: u32) -> Option<f64> {
+        let v: Vec<f64> = self
+            .blocks
+            .iter()
+            .filter(|b| b.first_trial > after)
+            .filter_map(|b| b.normalized_step)
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+
+    /// Highest block success.
+    pub fn best_block(&self) -> f64 {
+        self.blocks.iter().map(|b| b.success).fold(0.0, f64::max)
+    }
+}
+
+/// Spec §12 (an independent numpy implementation of the spec, 5 seeds): success % at 801-1000,
+/// 1001-1200, 2801-3000 and nodes at 1000 / 3000, for the default configurations.
+const SPEC_12: [(AgentKind, Reward, [f64; 3], [f64; 2]); 8] = [
+    (
+        AgentKind::Bq,
+        Reward::Delayed,
+        [88.6, 89.0, 94.7],
+        [220.0, 679.0],
+    ),
+    (
+        AgentKind::Q,
+        Reward::Delayed,
+        [87.5, 93.6, 95.3],
+        [298.0, 981.0],
+    ),
+    (
+        AgentKind::S,
+        Reward::Delayed,
+        [89.5, 93.9, 96.1],
+        [282.0, 961.0],
+    ),
+    (
+        AgentKind::Bs,
+        Reward::Delayed,
+        [86.3, 91.7, 94.7],
+        [208.0, 668.0],
+    ),
+    (
+        AgentKind::Bq,
+        Reward::Immediate,
+        [91.3, 93.4, 95.9],
+        [139.0, 322.0],
+    ),
+    (
+        AgentKind::Bs,
+        Reward::Immediate,
+        [93.7, 96.4, 95.2],
+        [151.0, 345.0],
+    ),
+    (
+        AgentKind::Q,
+        Reward::Immediate,
+        [89.4, 92.4, 95.4],
+        [258.0, 753.0],
+    ),
+    (
+        AgentKind::S,
+        Reward::Immediate,
+        [88.4, 90.9, 95.6],
+        [270.0, 776.0],
+    ),
+];
+
+/// Runs everything and writes `report.md` and the figures into the output folder.
+pub fn paper(args: &PaperArgs) -> Result<(), CliError> {
+    let mut entries = Vec::new();
+    for reward in [Reward::Immediate, Reward::Delayed] {
+        for kind in AgentKind::ALL {
+            let exp = cli::experiment(kind, reward, &args.protocol, &args.options)?;
+            let label = format!("{} {}", kind.paper_name(), reward_name(reward));
+            let (blocks, timing) = cli::execute(&exp, args.protocol.quiet, &label);
+            eprintln!("{label}: done in {:.1} s", timing.seconds);
+            entries.push(Entry {
+                kind,
+                reward,
+                blocks,
+                timing,
+            });
+        }
+    }
+    std::fs::create_dir_all(&args.out)?;
+    let figures = write_figures(&args.out, &entries)?;
+    let text = markdown(args, &entries, &figures);
+    report::write_atomic(&args.out.join("report.md"), text.as_bytes())?;
+    print!("{text}");
+    println!("Report: {}", args.out.join("report.md").display());
+    Ok(())
+}
+
+fn reward_name(reward: Reward) -> &'static str {
+    match reward {
+        Reward::Immediate => "immediate",
+        Reward::Delayed => "delayed",
+    }
+}
+
+/// Figures 2-4 (immediate reward) and 5-7 (delayed), as SVG and PNG.
+fn write_figures(out: &Path, entries: &[Entry]) -> Result<Vec<String>, CliError> {
+    let mut names = Vec::new();
+    let mut figure = 2;
+    for reward in [Reward::Immediate, Reward::Delayed] {
+        let series: Vec<(String, &[BlockSummary])> = entries
+            .iter()
+            .filter(|e| e.reward == reward)
+            .map(|e| (e.kind.paper_name().to_string(), e.blocks.as_slice()))
+            .collect();
+        for curve in Curve::ALL {
+            let title = format!(
+                "Fig. {figure}: {} ({} reward)",
+                curve.label(),
+                reward_name(reward)
+            );
+            let chart = report::chart(&title, curve, &series);
+            for ext in ["svg", "png"] {
+                let name = format!("fig{figure}-{}-{}.{ext}", reward_name(reward), curve.stem());
+                chart.write(&out.join(&name))?;
+                names.push(name);
+            }
+            figure += 1;
+        }
+    }
+    Ok(names)
+}
+
+fn pct(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{:.1}", 100.0 * v))
+}
+
+fn num(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{v:.digits$}"))
+}
+
+fn mark(ok: bool) -> &'static str {
+    if ok { "yes" } else { "**no**" }
+}
+
+fn find(entries: &[Entry], kind: AgentKind, reward: Reward) -> Option<&Entry> {
+    entries
+        .iter()
+        .find(|e| e.kind == kind && e.reward == reward)
+}
+
+fn markdown(args: &PaperArgs, entries: &[Entry], figures: &[String]) -> String {
+    let p = &args.protocol;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# FALCON / TD-FALCON on the minefield: reproduction report\n"
+    );
+    let _ = writeln!(
+        s,
+        "Generated by `host-sim paper` ({} trials x {} runs, seed {}, {}-trial blocks, capacity {}, \
+         {}x{} field, {} mines, {} steps). Rates are means over runs; brackets give the range over \
+         runs.\n",
+        p.trials, p.runs, p.seed, p.block, p.capacity, p.size, p.size, p.mines, p.max_steps
+    );
+    for reward in [Reward::Immediate, Reward::Delayed] {
+        results_table(&mut s, entries, reward);
+    }
+    claims(&mut s, entries);
+    spec_comparison(&mut s, entries);
+    timing_table(&mut s, entries);
+    let _ = writeln!(s, "## Figures\n");
+    for f in figures.iter().filter(|f| f.ends_with(".svg")) {
+        let _ = writeln!(s, "- [{f}]({f})");
+    }
+    s
+}
+
+fn results_table(s: &mut String, entries: &[Entry], reward: Reward) {
+    let last = entries
+        .iter()
+        .filter_map(|e| e.blocks.last())
+        .map(|b| b.last_trial)
+        .max();
+    let last = last.unwrap_or(0);
+    let _ = writeln!(s, "## {} reward\n", capitalized(reward_name(reward)));
+    let _ = writeln!(
+        s,
+        "| agent | 401-600 | 801-1000 | 1001-1400 | last block | best block | first block >= 90% | \
+         norm. step, last block | nodes at 1000 | nodes at end | clamp events |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    for e in entries.iter().filter(|e| e.reward == reward) {
+        let lb = e.blocks.last();
+        let range = lb.map_or_else(String::new, |b| {
+            format!(
+                " [{:.0}-{:.0}]",
+                100.0 * b.success_spread.min,
+                100.0 * b.success_spread.max
+            )
+        });
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {}{} | {:.1} | {} | {} | {} | {} | {} |",
+            e.kind.paper_name(),
+            pct(e.success(401, 600)),
+            pct(e.success(801, 1000)),
+            pct(e.success(1001, 1400)),
+            pct(lb.map(|b| b.success)),
+            range,
+            100.0 * e.best_block(),
+            e.first_reaching(0.9)
+                .map_or_else(|| format!("not within {last}"), |t| t.to_string()),
+            num(e.last_step(), 3),
+            num(e.nodes_at(1000), 0),
+            num(lb.map(|b| b.nodes), 0),
+            num(lb.map(|b| b.clamps), 0),
+        );
+    }
+    let _ = writeln!(s);
+}
+
+fn capitalized(word: &str) -> String {
+    let mut c = word.chars();
+    c.next()
+        .map_or_else(String::new, |f| f.to_uppercase().chain(c).collect())
+}
+
+/// The paper's claims (spec §7.6), each checked against our numbers.
+fn claims(s: &mut String, entries: &[Entry]) {
+    let td = [AgentKind::Q, AgentKind::Bq, AgentKind::S, AgentKind::Bs];
+    let _ = writeln!(s, "## The paper's claims beside ours\n");
+    let _ = writeln!(s, "| setting | paper (TNN08) | ours | holds |");
+    let _ = writeln!(s, "|---|---|---|---|");
+    let get = |k, r| find(entries, k, r);
+    let mut row = |setting: &str, claim: &str, ours: String, ok: bool| {
+        let _ = writeln!(s, "| {setting} | {claim} | {ours} | {} |", mark(ok));
+    };
+    for reward in [Reward::Immediate, Reward::Delayed] {
+        let name = reward_name(reward);
+        let after_1000: Vec<(AgentKind, Option<f64>)> = td
+            .iter()
+            .map(|&k| (k, get(k, reward).and_then(|e| e.success(1001, u32::MAX))))
+            .collect();
+        let ours = after_1000
+            .iter()
+            .map(|(k, v)| format!("{} {}%", k.paper_name(), pct(*v)))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let ok = after_1000.iter().all(|(_, v)| v.is_some_and(|v| v > 0.9));
+        let claim = match reward {
+            Reward::Immediate => "all four TD-FALCONs exceed 90% beyond 1000 trials",
+            Reward::Delayed => "all TD-FALCONs exceed 90% by 1000 trials (mean over trials > 1000)",
+        };
+        row(name, claim, ours, ok);
+        let steps: Vec<(AgentKind, Option<f64>)> = td
+            .iter()
+            .map(|&k| (k, get(k, reward).and_then(|e| e.step_after(1200))))
+            .collect();
+        let ours = steps
+            .iter()
+            .map(|(k, v)| format!("{} {}", k.paper_name(), num(*v, 2)))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let ok = steps.iter().all(|(_, v)| v.is_some_and(|v| v < 1.2));
+        row(
+            name,
+            "near-optimal paths (normalized step ~ 1) after about 1200 trials",
+            ours,
+            ok,
+        );
+        let nodes = |k| {
+            get(k, reward)
+                .and_then(|e| e.blocks.last())
+                .map_or(0.0, |b| b.nodes)
+        };
+        let ok = nodes(AgentKind::Bq).max(nodes(AgentKind::Bs))
+            < nodes(AgentKind::Q).min(nodes(AgentKind::S));
+        let ours = format!(
+            "Q {:.0}, BQ {:.0}, S {:.0}, BS {:.0}",
+            nodes(AgentKind::Q),
+            nodes(AgentKind::Bq),
+            nodes(AgentKind::S),
+            nodes(AgentKind::Bs)
+        );
+        row(name, "BQ and BS create fewer nodes than Q and S", ours, ok);
+    }
+    if let Some(r) = get(AgentKind::R, Reward::Immediate) {
+        let first = r.first_reaching(0.9);
+        let ok = first.is_some_and(|t| t <= 800);
+        row(
+            "immediate",
+            "R-FALCON learns fastest: 90% success at about 600 trials",
+            format!(
+                "first block >= 90% ends at trial {}",
+                num(first.map(f64::from), 0)
+            ),
+            ok,
+        );
+        let rn = r.blocks.last().map_or(0.0, |b| b.nodes);
+        let max_td = td
+            .iter()
+            .filter_map(|&k| get(k, Reward::Immediate))
+            .filter_map(|e| e.blocks.last())
+            .map(|b| b.nodes)
+            .fold(0.0, f64::max);
+        row(
+            "immediate",
+            "R-FALCON creates the most nodes",
+            format!("R-FALCON {rn:.0}, largest TD-FALCON {max_td:.0}"),
+            rn > max_td,
+        );
+    }
+    if let Some(r) = get(AgentKind::R, Reward::Delayed) {
+        let best = r.best_block();
+        row(
+            "delayed",
+            "R-FALCON stays near 0% success",
+            format!(
+                "best block {:.1}% (random moves reach about 8%)",
+                100.0 * best
+            ),
+            best < 0.1,
+        );
+    }
+    let _ = writeln!(s);
+}
+
+/// Our numbers beside spec §12's.
+fn spec_comparison(s: &mut String, entries: &[Entry]) {
+    let _ = writeln!(
+        s,
+        "## Beside spec §12 (an independent implementation of the same spec, 5 seeds)\n\n\
+         | agent | setting | 801-1000 ours / §12 | 1001-1200 ours / §12 | 2801-3000 ours / §12 | \
+         nodes at 1000 ours / §12 | nodes at 3000 ours / §12 |\n|---|---|---|---|---|---|---|"
+    );
+    for (kind, reward, succ, nodes) in SPEC_12 {
+        let Some(e) = find(entries, kind, reward) else {
+            continue;
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} / {:.1} | {} / {:.1} | {} / {:.1} | {} / {:.0} | {} / {:.0} |",
+            kind.paper_name(),
+            reward_name(reward),
+            pct(e.success(801, 1000)),
+            succ[0],
+            pct(e.success(1001, 1200)),
+            succ[1],
+            pct(e.success(2801, 3000)),
+            succ[2],
+            num(e.nodes_at(1000), 0),
+            nodes[0],
+            num(e.nodes_at(3000), 0),
+            nodes[1],
+        );
+    }
+    let _ = writeln!(s);
+}
+
+/// Tables IV-V of the paper: time per sense-act-learn step.
+fn timing_table(s: &mut String, entries: &[Entry]) {
+    let _ = writeln!(
+        s,
+        "## Time per sense-act-learn step (Tables IV-V)\n\n\
+         The paper reports \"a few ms\" per step for every FALCON on a 1.6 GHz Pentium M. Ours: \
+         microseconds of one thread per step, averaged over all steps of all runs (the network \
+         grows during a run, so later steps cost more).\n\n\
+         | agent | immediate (us/step) | delayed (us/step) |\n|---|---|---|"
+    );
+    for kind in AgentKind::ALL {
+        let t = |r| find(entries, kind, r).map(|e| e.timing.us_per_step);
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} |",
+            kind.paper_name(),
+            num(t(Reward::Immediate), 1),
+            num(t(Reward::Delayed), 1)
+        );
+    }
+    let _ = writeln!(s);
 }
