@@ -17,11 +17,52 @@ pub struct Category<S: Scalar, const STATE: usize, const ACTION: usize> {
     pub(crate) state: [S; STATE],
     pub(crate) action: [S; ACTION],
     pub(crate) reward: [S; 2],
+    /// 1 / (α_k + |w_k|) per channel: the denominators of the choice function, inverted once
+    /// when the node learns (see [`crate::scalar`] on division-free kernels).
+    pub(crate) inverse_denominator: [S; 3],
     pub(crate) confidence: S,
     pub(crate) last_used: u32,
 }
 
 impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTION> {
+    /// A node holding the given templates, with confidence `confidence`, last used at `step`,
+    /// for choice parameters `alpha`.
+    pub(crate) fn new(
+        templates: ([S; STATE], [S; ACTION], [S; 2]),
+        alpha: &[S; 3],
+        confidence: S,
+        step: u32,
+    ) -> Self {
+        let (state, action, reward) = templates;
+        let mut node = Self {
+            state,
+            action,
+            reward,
+            inverse_denominator: [S::ZERO; 3],
+            confidence,
+            last_used: step,
+        };
+        node.refresh(alpha);
+        node
+    }
+
+    /// Recomputes the inverse denominators after the templates changed.
+    pub(crate) fn refresh(&mut self, alpha: &[S; 3]) {
+        let norms = [
+            S::norm(&self.state),
+            S::norm(&self.action),
+            S::norm(&self.reward),
+        ];
+        for ((inv, a), n) in self.inverse_denominator.iter_mut().zip(alpha).zip(norms) {
+            *inv = S::ONE.sat_div(a.sat_add(n));
+        }
+    }
+
+    /// The inverse choice denominators 1 / (α_k + |w_k|), per channel.
+    pub fn inverse_denominators(&self) -> &[S; 3] {
+        &self.inverse_denominator
+    }
+
     /// The state template w^c1.
     pub fn state_template(&self) -> &[S; STATE] {
         &self.state

@@ -133,15 +133,23 @@ struct NetParams<S> {
     penalize: S,
     decay: S,
     prune_threshold: S,
+    /// 1 / (α_k + n_k): the inverse choice denominators of the all-ones uncommitted node.
+    uncommitted_inverse: [S; 3],
 }
 
 impl<S: Scalar> NetParams<S> {
-    fn new(config: &Config) -> Self {
+    /// The parameters of `config` for fields of the given widths.
+    fn new(config: &Config, widths: [usize; 3]) -> Self {
         let p = config.params();
         let c = &p.confidence;
         let s = S::from_f32;
+        let choice = p.choice.map(s);
+        let mut uncommitted_inverse = [S::ZERO; 3];
+        for ((inv, a), n) in uncommitted_inverse.iter_mut().zip(&choice).zip(widths) {
+            *inv = S::ONE.sat_div(a.sat_add(width::<S>(n)));
+        }
         Self {
-            choice: p.choice.map(s),
+            choice,
             learning_rate: p.learning_rate.map(s),
             vigilance: p.vigilance.map(s),
             prediction_vigilance: p.prediction_vigilance.map(s),
@@ -154,15 +162,9 @@ impl<S: Scalar> NetParams<S> {
             penalize: s(c.penalize),
             decay: s(c.decay),
             prune_threshold: s(c.prune_threshold),
+            uncommitted_inverse,
         }
     }
-}
-
-/// Overlaps |x ∧ w| and norms |w| of one node, per channel.
-#[derive(Clone, Copy)]
-struct Overlaps<S> {
-    overlap: [S; 3],
-    norm: [S; 3],
 }
 
 /// A FALCON network of at most `CAP` committed category nodes over a state field of `STATE`
@@ -204,7 +206,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         const { assert!(ACTION <= 32, "at most 32 actions") };
         Self {
             nodes: heapless::Vec::new(),
-            params: NetParams::new(config),
+            params: NetParams::new(config, [STATE, ACTION, 2]),
             contribution: config.params().contribution.map(S::from_f32),
             clock: 0,
             stats: Stats::default(),
@@ -257,8 +259,8 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             let Winner::Committed(j) = choice.winner else {
                 return choice;
             };
-            let m = self.matches(j, pattern, &input_norms);
-            if passes(&m, &self.params.prediction_vigilance) {
+            let o = self.overlaps(j, pattern);
+            if passes(&o, &input_norms, &self.params.prediction_vigilance) {
                 return choice;
             }
             previous = Some((choice.value, j));
@@ -294,7 +296,6 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             }
             return out;
         }
-        let alpha = &self.params.choice;
         let x_state = S::norm(state);
         let uncommitted = self.uncommitted_score([x_state, S::ONE, S::ONE.sat_add(S::ONE)], gamma);
         for (_, slot) in out
@@ -308,23 +309,23 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             });
         }
         for (j, node) in self.nodes.iter().enumerate() {
+            let inv = &node.inverse_denominator;
+            // The state term (and the constant reward term, x3 = (1, 1) overlapping w3 in |w3|)
+            // are shared by every action; the action term of a one-hot action is one weight.
             let mut shared = S::ZERO;
             if gamma[0] > S::ZERO {
-                let (ov, nw) = S::overlap_and_norm(state, &node.state);
-                shared = shared.sat_add(choice_term(gamma[0], ov, alpha[0], nw));
+                shared = choice_term(gamma[0], S::overlap(state, &node.state), inv[0]);
             }
-            let action_norm = S::norm(&node.action);
             let reward_term = if gamma[2] > S::ZERO {
-                let nw = S::norm(&node.reward);
-                choice_term(gamma[2], nw, alpha[2], nw)
+                choice_term(gamma[2], S::norm(&node.reward), inv[2])
             } else {
                 S::ZERO
             };
-            for (a, slot) in out.iter_mut().enumerate() {
+            for (slot, &w) in out.iter_mut().zip(&node.action) {
                 let Some(best) = slot else { continue };
                 let mut t = shared;
                 if gamma[1] > S::ZERO {
-                    t = t.sat_add(choice_term(gamma[1], node.action[a], alpha[1], action_norm));
+                    t = t.sat_add(choice_term(gamma[1], w, inv[1]));
                 }
                 if gamma[2] > S::ZERO {
                     t = t.sat_add(reward_term);
@@ -357,20 +358,23 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             let Winner::Committed(j) = choice.winner else {
                 return self.commit(pattern);
             };
-            let m = self.matches(j, pattern, &input_norms);
-            if passes(&m, &vigilance) {
+            let o = self.overlaps(j, pattern);
+            if passes(&o, &input_norms, &vigilance) {
                 self.learn_template(j, pattern);
                 return LearnOutcome::Resonated { index: j };
             }
-            if self.params.overwrite && m[0] >= S::ONE {
+            // A perfect state match: |x1 ∧ w1| = |x1|.
+            if self.params.overwrite && o[0] >= input_norms[0] {
                 self.write_node(j, pattern);
                 self.stats.overwrites = self.stats.overwrites.saturating_add(1);
                 return LearnOutcome::Overwritten { index: j };
             }
             // Not every channel passed: if the state channel did, the failure came from the
-            // action or reward channel, and match tracking raises the state vigilance.
-            if m[0] >= vigilance[0] {
-                vigilance[0] = m[0].sat_add(self.params.match_tracking).fuzzy_and(S::ONE);
+            // action or reward channel, and match tracking raises the state vigilance to the
+            // node's state match plus ψ (the only division of the search, once per reset).
+            if S::ratio_at_least(o[0], input_norms[0], vigilance[0]) {
+                let m1 = S::match_ratio(o[0], input_norms[0]);
+                vigilance[0] = m1.sat_add(self.params.match_tracking).fuzzy_and(S::ONE);
             }
             previous = Some((choice.value, j));
         }
@@ -423,13 +427,13 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         gamma: &[S; 3],
         scores: &mut [S; CAP],
     ) -> S {
-        let alpha = &self.params.choice;
         for (score, node) in scores.iter_mut().zip(self.nodes.iter()) {
             let o = overlaps(node, pattern, gamma);
+            let inv = &node.inverse_denominator;
             *score = (0..3)
                 .filter(|&k| gamma[k] > S::ZERO)
                 .fold(S::ZERO, |t, k| {
-                    t.sat_add(choice_term(gamma[k], o.overlap[k], alpha[k], o.norm[k]))
+                    t.sat_add(choice_term(gamma[k], o[k], inv[k]))
                 });
         }
         self.uncommitted_score(input_norms(pattern), gamma)
@@ -437,22 +441,21 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
 
     /// The choice value of the all-ones uncommitted node for inputs of norms `x_norms`.
     fn uncommitted_score(&self, x_norms: [S; 3], gamma: &[S; 3]) -> S {
-        let alpha = &self.params.choice;
-        let widths = [width::<S>(STATE), width::<S>(ACTION), width::<S>(2)];
+        let inv = &self.params.uncommitted_inverse;
         (0..3)
             .filter(|&k| gamma[k] > S::ZERO)
             .fold(S::ZERO, |t, k| {
-                t.sat_add(choice_term(gamma[k], x_norms[k], alpha[k], widths[k]))
+                t.sat_add(choice_term(gamma[k], x_norms[k], inv[k]))
             })
     }
 
-    /// The match values m_k of node `j` for `pattern` (Eq. 3).
-    fn matches(&self, j: usize, pattern: &Pattern<S, STATE, ACTION>, x_norms: &[S; 3]) -> [S; 3] {
-        let Some(node) = self.nodes.get(j) else {
-            return [S::ONE; 3];
-        };
-        let o = overlaps(node, pattern, &[S::ONE; 3]);
-        [0, 1, 2].map(|k| S::match_ratio(o.overlap[k], x_norms[k]))
+    /// The overlaps |x_k ∧ w_jk| of node `j` with `pattern` on all three channels, the
+    /// numerators of the match values m_k of Eq. (3).
+    fn overlaps(&self, j: usize, pattern: &Pattern<S, STATE, ACTION>) -> [S; 3] {
+        match self.nodes.get(j) {
+            Some(node) => overlaps(node, pattern, &[S::ONE; 3]),
+            None => input_norms(pattern),
+        }
     }
 
     /// Template learning, Eq. (4), on node `j`.
@@ -465,6 +468,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         learn_channel(&mut node.state, &pattern.state, beta[0]);
         learn_channel(&mut node.action, &pattern.action, beta[1]);
         learn_channel(&mut node.reward, &pattern.reward, beta[2]);
+        node.refresh(&self.params.choice);
         node.last_used = clock;
         debug_assert!(node.is_well_formed());
     }
@@ -478,13 +482,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 
     fn fresh_node(&self, pattern: &Pattern<S, STATE, ACTION>) -> Category<S, STATE, ACTION> {
-        Category {
-            state: pattern.state,
-            action: pattern.action,
-            reward: pattern.reward,
-            confidence: self.params.initial_confidence,
-            last_used: self.clock,
-        }
+        Category::new(
+            (pattern.state, pattern.action, pattern.reward),
+            &self.params.choice,
+            self.params.initial_confidence,
+            self.clock,
+        )
     }
 
     /// The uncommitted node won: commit the pattern, or apply the capacity policy.
@@ -531,10 +534,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 }
 
-/// γ · overlap / (α + norm): one channel's term of Eq. (1).
+/// γ · overlap · 1/(α + norm): one channel's term of Eq. (1), without a division.
 #[inline]
-fn choice_term<S: Scalar>(gamma: S, overlap: S, alpha: S, norm: S) -> S {
-    gamma.sat_mul(overlap.sat_div(alpha.sat_add(norm)))
+fn choice_term<S: Scalar>(gamma: S, overlap: S, inverse_denominator: S) -> S {
+    gamma.sat_mul(overlap.sat_mul(inverse_denominator))
 }
 
 /// A field width as a scalar (the norm of an all-ones template).
@@ -553,30 +556,29 @@ fn input_norms<S: Scalar, const STATE: usize, const ACTION: usize>(
     ]
 }
 
-/// Overlaps and template norms of `node` for `pattern`, on the channels with `gamma_k > 0`.
+/// Overlaps |x_k ∧ w_k| of `node` with `pattern`, on the channels with `gamma_k > 0` (0 on the
+/// others).
 fn overlaps<S: Scalar, const STATE: usize, const ACTION: usize>(
     node: &Category<S, STATE, ACTION>,
     pattern: &Pattern<S, STATE, ACTION>,
     gamma: &[S; 3],
-) -> Overlaps<S> {
-    let mut o = Overlaps {
-        overlap: [S::ZERO; 3],
-        norm: [S::ZERO; 3],
-    };
+) -> [S; 3] {
+    let mut o = [S::ZERO; 3];
     if gamma[0] > S::ZERO {
-        (o.overlap[0], o.norm[0]) = S::overlap_and_norm(&pattern.state, &node.state);
+        o[0] = S::overlap(&pattern.state, &node.state);
     }
     if gamma[1] > S::ZERO {
-        (o.overlap[1], o.norm[1]) = S::overlap_and_norm(&pattern.action, &node.action);
+        o[1] = S::overlap(&pattern.action, &node.action);
     }
     if gamma[2] > S::ZERO {
-        (o.overlap[2], o.norm[2]) = S::overlap_and_norm(&pattern.reward, &node.reward);
+        o[2] = S::overlap(&pattern.reward, &node.reward);
     }
     o
 }
 
-fn passes<S: Scalar>(m: &[S; 3], rho: &[S; 3]) -> bool {
-    m.iter().zip(rho).all(|(m, r)| m >= r)
+/// The vigilance test on every channel: |x_k ∧ w_k| ≥ ρ_k·|x_k| (Eq. 3 without a division).
+fn passes<S: Scalar>(overlap: &[S; 3], x_norms: &[S; 3], rho: &[S; 3]) -> bool {
+    (0..3).all(|k| S::ratio_at_least(overlap[k], x_norms[k], rho[k]))
 }
 
 /// w ← (1 − β)w + β(x ∧ w), Eq. (4).
@@ -949,13 +951,56 @@ mod tests {
     #[test]
     fn memory_is_weights_plus_a_constant() {
         use core::mem::size_of;
-        // One minefield node: 25 template values, a confidence and a last-used step.
-        assert_eq!(size_of::<Category<f32, 18, 5>>(), 25 * 4 + 4 + 4);
+        // One minefield node: 25 template values, 3 inverse choice denominators, a confidence
+        // and a last-used step.
+        assert_eq!(size_of::<Category<f32, 18, 5>>(), 25 * 4 + 3 * 4 + 4 + 4);
         let per_node = size_of::<Category<f32, 18, 5>>();
         let n64 = size_of::<Falcon<f32, 18, 5, 64>>();
         let n256 = size_of::<Falcon<f32, 18, 5, 256>>();
         assert_eq!(n256 - n64, 192 * per_node);
         let overhead = n64 - 64 * per_node;
         assert!(overhead <= 128, "constant part is {overhead} bytes");
+    }
+
+    #[cfg(feature = "fixed")]
+    #[test]
+    fn fixed_point_choice_values_are_within_the_precision_contract() {
+        use fixed::types::I16F16;
+        const CHOICE_TOL: f32 = 4e-4;
+        let config = config();
+        let mut net = Falcon::<I16F16, 18, 5, 4>::new(&config);
+        let s = minefield_state([0.25, 1.0, 0.5, 1.0 / 3.0, 0.1], 2);
+        let gamma = net.contribution();
+        let action = |a: usize| {
+            let mut v = [0.0f32; 5];
+            v[a] = 1.0;
+            v
+        };
+        let learned = Pattern::new(&s, &action(1), &[0.7, 0.3], InputPolicy::Reject).unwrap();
+        let query = Pattern {
+            reward: [I16F16::ONE; 2],
+            ..learned
+        };
+        let t = net.predict(&query, &gamma).value.to_f32();
+        assert!((t - 0.26379).abs() < CHOICE_TOL, "{t}");
+        assert_eq!(
+            net.learn(&learned, &gamma),
+            LearnOutcome::Committed { index: 0 }
+        );
+        let t = net.predict(&query, &gamma);
+        assert_eq!(t.winner, Winner::Committed(0));
+        assert!((t.value.to_f32() - 0.94635).abs() < CHOICE_TOL, "{t:?}");
+        let other = Pattern {
+            action: one_hot(3),
+            ..query
+        };
+        let t = net.predict(&other, &gamma).value.to_f32();
+        assert!((t - 0.49180).abs() < CHOICE_TOL, "{t}");
+        // Match tracking works the same: another action at the same state is a new node.
+        let again = Pattern::new(&s, &action(4), &[0.7, 0.3], InputPolicy::Reject).unwrap();
+        assert_eq!(
+            net.learn(&again, &gamma),
+            LearnOutcome::Committed { index: 1 }
+        );
     }
 }

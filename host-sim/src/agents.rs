@@ -5,7 +5,8 @@
 //! menu of compiled capacities ([`CAPACITIES`]); [`build`] turns an [`AgentSpec`] into a boxed
 //! learner of the right type.
 
-use falcon_core::{ActionSet, Config, Next, Params, RFalcon, TdFalcon, TdRule};
+use falcon_core::{ActionSet, Config, Next, Params, RFalcon, Scalar, TdFalcon, TdRule};
+use fixed::types::I16F16;
 use minefield::{ACTIONS, Observation, Outcome, STATE_DIM, Step};
 use rand_pcg::Pcg32;
 
@@ -23,11 +24,26 @@ pub enum AgentKind {
     S,
     /// BS-FALCON: bounded SARSA.
     Bs,
+    /// BP-Q: Q-learning with an 18-36-1 backpropagation network (spec §7.6; [`crate::baselines`]).
+    Bpq,
+    /// Direct NDP (Si et al.), action-dependent heuristic dynamic programming
+    /// ([`crate::baselines`]).
+    Ndp,
+    /// Tabular Q-learning over quantized sonar readings and the bearing ([`crate::baselines`]).
+    Tabular,
 }
 
 impl AgentKind {
-    /// All five, in the paper's order.
+    /// All five FALCON agents, in the paper's order.
     pub const ALL: [AgentKind; 5] = [Self::R, Self::Q, Self::Bq, Self::S, Self::Bs];
+
+    /// The baselines: BP-Q and direct NDP (the paper's) and tabular Q-learning.
+    pub const BASELINES: [AgentKind; 3] = [Self::Bpq, Self::Ndp, Self::Tabular];
+
+    /// Whether this is one of the five FALCON agents (not a baseline).
+    pub fn is_falcon(self) -> bool {
+        Self::ALL.contains(&self)
+    }
 
     /// The paper's name (R-FALCON, BQ-FALCON, ...).
     pub fn paper_name(self) -> &'static str {
@@ -37,19 +53,33 @@ impl AgentKind {
             Self::Bq => "BQ-FALCON",
             Self::S => "S-FALCON",
             Self::Bs => "BS-FALCON",
+            Self::Bpq => "BP-Q",
+            Self::Ndp => "Direct NDP",
+            Self::Tabular => "Tabular Q",
         }
     }
 
-    /// The TD rule, for the TD-FALCON agents.
+    /// The TD rule, for the TD-FALCON agents (`None` for R-FALCON and the baselines).
     pub fn td_rule(self) -> Option<TdRule> {
         match self {
-            Self::R => None,
+            Self::R | Self::Bpq | Self::Ndp | Self::Tabular => None,
             Self::Q => Some(TdRule::QLearning),
             Self::Bq => Some(TdRule::BoundedQLearning),
             Self::S => Some(TdRule::Sarsa),
             Self::Bs => Some(TdRule::BoundedSarsa),
         }
     }
+}
+
+/// The number type of the network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ScalarKind {
+    /// 32-bit IEEE floating point.
+    #[default]
+    F32,
+    /// `I16F16` fixed point (falcon-core's `fixed` feature).
+    Fixed,
 }
 
 /// The compiled capacities (maximum committed nodes) the simulator offers.
@@ -69,6 +99,8 @@ pub struct AgentSpec {
     pub config: Config,
     /// The capacity, one of [`CAPACITIES`].
     pub capacity: usize,
+    /// The number type.
+    pub scalar: ScalarKind,
 }
 
 /// Counters a learner reports at the end of a block.
@@ -98,12 +130,17 @@ pub trait Learner: Send {
     fn stats(&self) -> LearnerStats;
 }
 
-/// Builds the learner of `spec`; `None` if the capacity is not in the menu.
+/// Builds the learner of `spec`; `None` if the capacity is not in the menu. The baselines
+/// ignore the capacity.
 pub fn build(spec: &AgentSpec) -> Option<Box<dyn Learner>> {
+    if !spec.kind.is_falcon() {
+        return crate::baselines::build(spec);
+    }
     macro_rules! menu {
         ($($cap:literal),*) => {
-            match spec.capacity {
-                $($cap => Some(build_with::<$cap>(spec)),)*
+            match (spec.scalar, spec.capacity) {
+                $((ScalarKind::F32, $cap) => Some(build_with::<f32, $cap>(spec)),)*
+                $((ScalarKind::Fixed, $cap) => Some(build_with::<I16F16, $cap>(spec)),)*
                 _ => None,
             }
         };
@@ -111,16 +148,16 @@ pub fn build(spec: &AgentSpec) -> Option<Box<dyn Learner>> {
     menu!(16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192)
 }
 
-fn build_with<const CAP: usize>(spec: &AgentSpec) -> Box<dyn Learner> {
+fn build_with<S: Scalar + Send + 'static, const CAP: usize>(spec: &AgentSpec) -> Box<dyn Learner> {
     match spec.kind.td_rule() {
         None => Box::new(Reactive(Box::new(
-            RFalcon::<f32, STATE_DIM, ACTIONS, CAP>::new(&spec.config),
+            RFalcon::<S, STATE_DIM, ACTIONS, CAP>::new(&spec.config),
         ))),
         Some(rule) => {
             let mut params: Params = *spec.config.params();
             params.td.rule = rule;
             let config = params.check().expect("the rule does not affect validity");
-            Box::new(Td(Box::new(TdFalcon::<f32, STATE_DIM, ACTIONS, CAP>::new(
+            Box::new(Td(Box::new(TdFalcon::<S, STATE_DIM, ACTIONS, CAP>::new(
                 &config,
             ))))
         }
@@ -131,9 +168,9 @@ fn valid(observation: &Observation) -> ActionSet {
     ActionSet::from_mask(u32::from(observation.valid))
 }
 
-struct Td<const CAP: usize>(Box<TdFalcon<f32, STATE_DIM, ACTIONS, CAP>>);
+struct Td<S: Scalar, const CAP: usize>(Box<TdFalcon<S, STATE_DIM, ACTIONS, CAP>>);
 
-impl<const CAP: usize> Learner for Td<CAP> {
+impl<S: Scalar + Send, const CAP: usize> Learner for Td<S, CAP> {
     fn begin_trial(&mut self, _start_reward: f32) {}
 
     fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize {
@@ -176,9 +213,9 @@ impl<const CAP: usize> Learner for Td<CAP> {
     }
 }
 
-struct Reactive<const CAP: usize>(Box<RFalcon<f32, STATE_DIM, ACTIONS, CAP>>);
+struct Reactive<S: Scalar, const CAP: usize>(Box<RFalcon<S, STATE_DIM, ACTIONS, CAP>>);
 
-impl<const CAP: usize> Learner for Reactive<CAP> {
+impl<S: Scalar + Send, const CAP: usize> Learner for Reactive<S, CAP> {
     fn begin_trial(&mut self, start_reward: f32) {
         self.0
             .begin_trial(start_reward)

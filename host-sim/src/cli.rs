@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use minefield::{Config as FieldConfig, RewardScheme};
 use serde_json::json;
 
-use crate::agents::{AgentKind, AgentSpec, CAPACITIES, DEFAULT_CAPACITY};
+use crate::agents::{AgentKind, AgentSpec, CAPACITIES, DEFAULT_CAPACITY, ScalarKind};
 use crate::experiment::{self, BlockSummary, Experiment};
 use crate::report::{self, Curve, Timing};
 
@@ -89,6 +89,9 @@ pub struct ProtocolArgs {
     /// Trials per block.
     #[arg(long, default_value_t = 200)]
     pub block: u32,
+    /// The number type of the network.
+    #[arg(long, value_enum, default_value_t = ScalarKind::F32)]
+    pub scalar: ScalarKind,
     /// Maximum committed nodes, one of 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192.
     #[arg(long, default_value_t = DEFAULT_CAPACITY)]
     pub capacity: usize,
@@ -252,6 +255,7 @@ pub fn experiment(
             kind,
             config,
             capacity: protocol.capacity,
+            scalar: protocol.scalar,
         },
         field,
         trials: protocol.trials,
@@ -275,7 +279,7 @@ pub fn config_json(exp: &Experiment, reward: Reward) -> serde_json::Value {
         "size": exp.field.size,
         "mines": exp.field.mines,
         "max_steps": exp.field.max_steps,
-        "scalar": "f32",
+        "scalar": exp.agent.scalar,
         "discount": p.td.discount,
         "td_learning_rate": p.td.learning_rate,
         "readout": format!("{:?}", p.td.readout),
@@ -380,6 +384,7 @@ fn headline() -> Result<(), CliError> {
             seed: 1,
             block: 200,
             capacity: DEFAULT_CAPACITY,
+            scalar: ScalarKind::F32,
             size: 16,
             mines: 10,
             max_steps: 30,
