@@ -243,6 +243,34 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         self.stats
     }
 
+    /// Rebuilds a network from its parts (for snapshots): the parameters, the committed nodes'
+    /// templates, confidences and last-used steps, the step clock and the counters. Every
+    /// value must already be validated; the inverse denominators are recomputed, so the result
+    /// behaves exactly as the network the parts came from.
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_parts(
+        config: &Config,
+        nodes: impl IntoIterator<Item = ([S; STATE], [S; ACTION], [S; 2], S, u32)>,
+        clock: u32,
+        stats: Stats,
+    ) -> Self {
+        let mut net = Self::new(config);
+        for (state, action, reward, confidence, last_used) in nodes {
+            let node = Category::new(
+                (state, action, reward),
+                &net.params.choice,
+                confidence,
+                last_used,
+            );
+            if net.nodes.push(node).is_err() {
+                break;
+            }
+        }
+        net.clock = clock;
+        net.stats = stats;
+        net
+    }
+
     /// Code activation and competition (spec §3): the winner for `pattern`, with contribution
     /// parameters `gamma`. With a prediction vigilance above 0, nodes that fail template matching
     /// are passed over (no match tracking).

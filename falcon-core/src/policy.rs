@@ -128,6 +128,15 @@ impl EpsilonSchedule {
         self.value
     }
 
+    /// Sets ε (clamped into `[0, 1]`), e.g. when an agent is restored from a snapshot.
+    pub fn set(&mut self, value: f32) {
+        self.value = if value.is_nan() {
+            0.0
+        } else {
+            value.clamp(0.0, 1.0)
+        };
+    }
+
     /// One trial's decay: ε ← max(ε − Δε, ε_min).
     pub fn decay(&mut self) {
         self.value = (self.value - self.decay).max(self.min);

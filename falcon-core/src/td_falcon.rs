@@ -180,6 +180,29 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         self.stats
     }
 
+    /// The SARSA action chosen for the next step, if any.
+    pub fn next_action(&self) -> Option<usize> {
+        self.next_action
+    }
+
+    /// Rebuilds an agent from its parts (for snapshots): the network, ε, the counters and the
+    /// kept SARSA action. No step is in progress.
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_parts(
+        config: &Config,
+        net: Falcon<S, STATE, ACTION, CAP>,
+        epsilon: f32,
+        stats: TdStats,
+        next_action: Option<usize>,
+    ) -> Self {
+        let mut agent = Self::new(config);
+        agent.net = net;
+        agent.epsilon.set(epsilon);
+        agent.stats = stats;
+        agent.next_action = next_action.filter(|&a| a < ACTION);
+        agent
+    }
+
     /// Q(state, a) for every action in `valid` (`None` for the others), as §6.2 predicts them.
     pub fn q_values(
         &self,
