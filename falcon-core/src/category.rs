@@ -20,6 +20,9 @@ pub struct Category<S: Scalar, const STATE: usize, const ACTION: usize> {
     /// 1 / (α_k + |w_k|) per channel: the denominators of the choice function, inverted once
     /// when the node learns (see [`crate::scalar`] on division-free kernels).
     pub(crate) inverse_denominator: [S; 3],
+    /// The action c if the action template is one-hot on c (1 at c or any value > 0, 0
+    /// elsewhere), `u8::MAX` otherwise: lets the value query read one action weight per node.
+    pub(crate) one_hot: u8,
     pub(crate) confidence: S,
     pub(crate) last_used: u32,
 }
@@ -39,6 +42,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTI
             action,
             reward,
             inverse_denominator: [S::ZERO; 3],
+            one_hot: u8::MAX,
             confidence,
             last_used: step,
         };
@@ -56,6 +60,17 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTI
         for ((inv, a), n) in self.inverse_denominator.iter_mut().zip(alpha).zip(norms) {
             *inv = S::ONE.sat_div(a.sat_add(n));
         }
+        let mut nonzero = self.action.iter().enumerate().filter(|(_, w)| **w != S::ZERO);
+        self.one_hot = match (nonzero.next(), nonzero.next()) {
+            (Some((c, _)), None) => c as u8,
+            _ => u8::MAX,
+        };
+    }
+
+    /// The action on which the action template is one-hot (its only nonzero weight), if any.
+    pub fn one_hot_action(&self) -> Option<usize> {
+        let c = usize::from(self.one_hot);
+        (c < ACTION).then_some(c)
     }
 
     /// The inverse choice denominators 1 / (α_k + |w_k|), per channel.

@@ -22,6 +22,8 @@
 //! - [`td_falcon`] and [`r_falcon`]: the agents, [`TdFalcon`] (§6) and [`RFalcon`] (§5).
 //! - [`params`]: [`Params`] with the Table II presets, validated once into a [`Config`].
 //! - [`error`]: small typed errors.
+//! - `snapshot` (feature `serde`): save and load networks and agents as checked, CRC-guarded
+//!   postcard bytes.
 //!
 //! ## A TD-FALCON agent in a loop
 //!
@@ -81,6 +83,7 @@
 extern crate std;
 
 pub mod category;
+mod defmt;
 pub mod error;
 pub mod field;
 pub mod network;
@@ -88,6 +91,8 @@ pub mod params;
 pub mod policy;
 pub mod r_falcon;
 pub mod scalar;
+#[cfg(feature = "serde")]
+pub mod snapshot;
 pub mod td;
 pub mod td_falcon;
 
@@ -101,4 +106,6 @@ pub use params::{
 };
 pub use r_falcon::{Feedback, RFalcon, ReactiveReport};
 pub use scalar::Scalar;
+#[cfg(feature = "serde")]
+pub use snapshot::{SnapshotError, SnapshotInfo, SnapshotKind};
 pub use td_falcon::{Next, StepReport, TdFalcon, TdStats};

@@ -102,6 +102,13 @@ impl LearnOutcome {
             Self::Dropped => None,
         }
     }
+
+    /// Every node whose templates this presentation changed. Caches of per-node values (such
+    /// as the TD agent's state overlaps) refresh exactly these. A capacity policy that changes
+    /// several nodes in one presentation must report all of them here.
+    pub fn changed_nodes(&self) -> impl Iterator<Item = usize> {
+        self.index().into_iter()
+    }
 }
 
 /// Counters of the capacity policy and other rare events.
@@ -271,23 +278,47 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         net
     }
 
+    /// Writes the parameters the network runs with into the network part of `p` (for
+    /// snapshots): converted back to `f32`, so exact for `f32` and the rounded values for a
+    /// fixed-point scalar, which convert back to the same scalar values.
+    #[cfg(feature = "serde")]
+    pub(crate) fn export_params(&self, p: &mut crate::params::Params) {
+        let n = &self.params;
+        let f = S::to_f32;
+        p.choice = n.choice.map(f);
+        p.learning_rate = n.learning_rate.map(f);
+        p.contribution = self.contribution.map(f);
+        p.vigilance = n.vigilance.map(f);
+        p.prediction_vigilance = n.prediction_vigilance.map(f);
+        p.match_tracking = f(n.match_tracking);
+        p.overwrite_on_perfect_state_match = n.overwrite;
+        p.on_capacity = n.on_capacity;
+        p.confidence = crate::params::ConfidenceParams {
+            initial: f(n.initial_confidence),
+            reinforce: f(n.reinforce),
+            penalize: f(n.penalize),
+            decay: f(n.decay),
+            prune_threshold: f(n.prune_threshold),
+        };
+    }
+
     /// Code activation and competition (spec §3): the winner for `pattern`, with contribution
     /// parameters `gamma`. With a prediction vigilance above 0, nodes that fail template matching
     /// are passed over (no match tracking).
     pub fn predict(&self, pattern: &Pattern<S, STATE, ACTION>, gamma: &[S; 3]) -> Choice<S> {
-        let mut scores = [S::ZERO; CAP];
-        let uncommitted = self.score_all(pattern, gamma, &mut scores);
+        let mut scores = heapless::Vec::new();
+        let uncommitted = self.score_all(pattern, gamma, None, &mut scores);
         if !self.params.predict_with_vigilance {
-            return best_after(&scores[..self.nodes.len()], uncommitted, None);
+            return best_after(&scores, uncommitted, None);
         }
         let input_norms = input_norms(pattern);
         let mut previous = None;
         loop {
-            let choice = best_after(&scores[..self.nodes.len()], uncommitted, previous);
+            let choice = best_after(&scores, uncommitted, previous);
             let Winner::Committed(j) = choice.winner else {
                 return choice;
             };
-            let o = self.overlaps(j, pattern);
+            let o = self.overlaps(j, pattern, None);
             if passes(&o, &input_norms, &self.params.prediction_vigilance) {
                 return choice;
             }
@@ -307,6 +338,29 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         state: &[S; STATE],
         valid: ActionSet,
         gamma: &[S; 3],
+    ) -> [Option<Choice<S>>; ACTION] {
+        self.predict_actions_inner(state, valid, gamma, None)
+    }
+
+    /// [`Falcon::predict_actions`] with the state overlaps of every committed node given (see
+    /// [`Falcon::state_overlaps`]): no state template is read. Identical results when the
+    /// overlaps are current.
+    pub fn predict_actions_with_state_overlaps(
+        &self,
+        state: &[S; STATE],
+        state_overlaps: &[S],
+        valid: ActionSet,
+        gamma: &[S; 3],
+    ) -> [Option<Choice<S>>; ACTION] {
+        self.predict_actions_inner(state, valid, gamma, Some(state_overlaps))
+    }
+
+    fn predict_actions_inner(
+        &self,
+        state: &[S; STATE],
+        valid: ActionSet,
+        gamma: &[S; 3],
+        cache: Option<&[S]>,
     ) -> [Option<Choice<S>>; ACTION] {
         let mut out = [None; ACTION];
         if self.params.predict_with_vigilance {
@@ -336,38 +390,59 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 value: uncommitted,
             });
         }
+        // Candidates by node kind. A node whose action template is one-hot on action c (every
+        // TD-FALCON node: it learns one-hot actions with fuzzy AND) scores
+        // T(c) = (state + action) + reward terms, and for every other action the action term is
+        // 0, so T(a) = state + reward terms. The best of those "other" values for action a is
+        // the best over the classes c != a. Nodes with other action templates are scored for
+        // every action. Sums are formed in the same order as `predict`, so the values are
+        // identical to it.
+        let mut own: [Option<(S, usize)>; ACTION] = [None; ACTION];
+        let mut class_best: [Option<(S, usize)>; ACTION] = [None; ACTION];
+        let mut general: [Option<(S, usize)>; ACTION] = [None; ACTION];
         for (j, node) in self.nodes.iter().enumerate() {
             let inv = &node.inverse_denominator;
-            // The state term (and the constant reward term, x3 = (1, 1) overlapping w3 in |w3|)
-            // are shared by every action; the action term of a one-hot action is one weight.
-            let mut shared = S::ZERO;
+            let mut base = S::ZERO;
             if gamma[0] > S::ZERO {
-                shared = choice_term(gamma[0], S::overlap(state, &node.state), inv[0]);
+                let o = cached(cache, j).unwrap_or_else(|| S::overlap(state, &node.state));
+                base = choice_term(gamma[0], o, inv[0]);
             }
-            let reward_term = if gamma[2] > S::ZERO {
-                choice_term(gamma[2], S::norm(&node.reward), inv[2])
-            } else {
-                S::ZERO
-            };
-            for (slot, &w) in out.iter_mut().zip(&node.action) {
-                let Some(best) = slot else { continue };
-                let mut t = shared;
-                if gamma[1] > S::ZERO {
-                    t = t.sat_add(choice_term(gamma[1], w, inv[1]));
-                }
-                if gamma[2] > S::ZERO {
-                    t = t.sat_add(reward_term);
-                }
-                let beats = match best.winner {
-                    Winner::Uncommitted => t >= best.value,
-                    Winner::Committed(_) => t > best.value,
+            let reward_term = (gamma[2] > S::ZERO)
+                .then(|| choice_term(gamma[2], S::norm(&node.reward), inv[2]));
+            let with_action = |w: S| {
+                let t = if gamma[1] > S::ZERO {
+                    base.sat_add(choice_term(gamma[1], w, inv[1]))
+                } else {
+                    base
                 };
-                if beats {
-                    *best = Choice {
-                        winner: Winner::Committed(j),
-                        value: t,
-                    };
+                reward_term.map_or(t, |r| t.sat_add(r))
+            };
+            match node.one_hot_action() {
+                Some(c) => {
+                    keep_first_max(&mut own[c], with_action(node.action[c]), j);
+                    keep_first_max(&mut class_best[c], reward_term.map_or(base, |r| base.sat_add(r)), j);
                 }
+                None => {
+                    for (slot, &w) in general.iter_mut().zip(&node.action) {
+                        keep_first_max(slot, with_action(w), j);
+                    }
+                }
+            }
+        }
+        for (a, slot) in out.iter_mut().enumerate() {
+            let Some(best) = slot else { continue };
+            let others = class_best
+                .iter()
+                .enumerate()
+                .filter(|(c, _)| *c != a)
+                .filter_map(|(_, b)| *b);
+            let candidate = own[a]
+                .into_iter()
+                .chain(general[a])
+                .chain(others)
+                .reduce(|x, y| if y.0 > x.0 || (y.0 == x.0 && y.1 < x.1) { y } else { x });
+            if let Some((t, j)) = candidate.filter(|(t, _)| *t >= uncommitted) {
+                *best = Choice { winner: Winner::Committed(j), value: t };
             }
         }
         out
@@ -376,17 +451,81 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// A learning presentation (spec §4): search, resonance or reset with match tracking,
     /// template learning, node creation, and the capacity policy when full.
     pub fn learn(&mut self, pattern: &Pattern<S, STATE, ACTION>, gamma: &[S; 3]) -> LearnOutcome {
-        let mut scores = [S::ZERO; CAP];
-        let uncommitted = self.score_all(pattern, gamma, &mut scores);
+        self.learn_inner(pattern, gamma, None, None)
+    }
+
+    /// [`Falcon::learn`] with work a value query already did: the state overlaps
+    /// |x_1 ∧ w_j^c1| of every committed node (as [`Falcon::state_overlaps`] computes them for
+    /// `pattern`'s state), and optionally `winner`, the winner that [`Falcon::predict_actions`]
+    /// found for `pattern`'s state and one-hot action.
+    ///
+    /// With the reward channel out of the competition (γ_3 = 0) and no prediction vigilance,
+    /// the value query's winner has the same choice value as the first candidate of the learning
+    /// search, so the search starts there and computes the other nodes' choice values only if
+    /// that node is reset. The result is identical to [`Falcon::learn`] when the inputs are
+    /// current (checked by `debug_assert!`).
+    pub fn learn_with_state_overlaps(
+        &mut self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        gamma: &[S; 3],
+        state_overlaps: &[S],
+        winner: Option<Choice<S>>,
+    ) -> LearnOutcome {
+        debug_assert!(self.nodes.iter().zip(state_overlaps).all(|(n, &o)| {
+            o == S::overlap(&pattern.state, &n.state)
+        }));
+        let hint_valid = gamma[2] == S::ZERO && !self.params.predict_with_vigilance;
+        let first = winner.filter(|_| hint_valid);
+        debug_assert!(first.is_none_or(|w| {
+            let mut scores = heapless::Vec::new();
+            let u = self.score_all(pattern, gamma, Some(state_overlaps), &mut scores);
+            best_after(&scores, u, None) == w
+        }));
+        self.learn_inner(pattern, gamma, Some(state_overlaps), first)
+    }
+
+    /// The state overlaps |state ∧ w_j^c1| of every committed node, into `out` (which should
+    /// hold at least [`Falcon::len`] values; extra entries are left alone). This is the one pass
+    /// over the state templates that a TD-FALCON step needs.
+    pub fn state_overlaps(&self, state: &[S; STATE], out: &mut [S]) {
+        for (o, node) in out.iter_mut().zip(self.nodes.iter()) {
+            *o = S::overlap(state, &node.state);
+        }
+    }
+
+    /// The state overlap |state ∧ w_j^c1| of node `j` (0 for an unknown index).
+    pub fn state_overlap(&self, j: usize, state: &[S; STATE]) -> S {
+        self.nodes.get(j).map_or(S::ZERO, |n| S::overlap(state, &n.state))
+    }
+
+    /// The search of spec §4; `first`, if given, is the known winner of the competition.
+    fn learn_inner(
+        &mut self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        gamma: &[S; 3],
+        cache: Option<&[S]>,
+        mut first: Option<Choice<S>>,
+    ) -> LearnOutcome {
+        let mut scores = heapless::Vec::new();
+        let mut uncommitted = None;
         let input_norms = input_norms(pattern);
         let mut vigilance = self.params.vigilance;
         let mut previous = None;
         loop {
-            let choice = best_after(&scores[..self.nodes.len()], uncommitted, previous);
+            let choice = match first.take() {
+                Some(known) => known,
+                None => {
+                    let u = match uncommitted {
+                        Some(u) => u,
+                        None => *uncommitted.insert(self.score_all(pattern, gamma, cache, &mut scores)),
+                    };
+                    best_after(&scores, u, previous)
+                }
+            };
             let Winner::Committed(j) = choice.winner else {
                 return self.commit(pattern);
             };
-            let o = self.overlaps(j, pattern);
+            let o = self.overlaps(j, pattern, cache);
             if passes(&o, &input_norms, &vigilance) {
                 self.learn_template(j, pattern);
                 return LearnOutcome::Resonated { index: j };
@@ -448,21 +587,24 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         removed
     }
 
-    /// Choice values of every committed node into `scores`; returns the uncommitted node's.
+    /// The choice values of every committed node into `scores` (a stack buffer that needs no
+    /// initialisation; passed in, as returning it would copy all of it); returns the
+    /// uncommitted node's.
     fn score_all(
         &self,
         pattern: &Pattern<S, STATE, ACTION>,
         gamma: &[S; 3],
-        scores: &mut [S; CAP],
+        cache: Option<&[S]>,
+        scores: &mut heapless::Vec<S, CAP, u16>,
     ) -> S {
-        for (score, node) in scores.iter_mut().zip(self.nodes.iter()) {
-            let o = overlaps(node, pattern, gamma);
+        for (j, node) in self.nodes.iter().enumerate() {
+            let o = overlaps(node, pattern, gamma, cached(cache, j));
             let inv = &node.inverse_denominator;
-            *score = (0..3)
+            let t = (0..3)
                 .filter(|&k| gamma[k] > S::ZERO)
-                .fold(S::ZERO, |t, k| {
-                    t.sat_add(choice_term(gamma[k], o[k], inv[k]))
-                });
+                .fold(S::ZERO, |t, k| t.sat_add(choice_term(gamma[k], o[k], inv[k])));
+            // Cannot fail: there are at most CAP nodes.
+            let _ = scores.push(t);
         }
         self.uncommitted_score(input_norms(pattern), gamma)
     }
@@ -479,9 +621,14 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
 
     /// The overlaps |x_k ∧ w_jk| of node `j` with `pattern` on all three channels, the
     /// numerators of the match values m_k of Eq. (3).
-    fn overlaps(&self, j: usize, pattern: &Pattern<S, STATE, ACTION>) -> [S; 3] {
+    fn overlaps(
+        &self,
+        j: usize,
+        pattern: &Pattern<S, STATE, ACTION>,
+        cache: Option<&[S]>,
+    ) -> [S; 3] {
         match self.nodes.get(j) {
-            Some(node) => overlaps(node, pattern, &[S::ONE; 3]),
+            Some(node) => overlaps(node, pattern, &[S::ONE; 3], cached(cache, j)),
             None => input_norms(pattern),
         }
     }
@@ -562,6 +709,20 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 }
 
+/// Keeps the first (lowest-index) maximum: replaces `slot` only by a strictly larger value.
+#[inline]
+fn keep_first_max<S: Scalar>(slot: &mut Option<(S, usize)>, t: S, j: usize) {
+    if slot.is_none_or(|(best, _)| t > best) {
+        *slot = Some((t, j));
+    }
+}
+
+/// Entry `j` of an optional cache of state overlaps.
+#[inline]
+fn cached<S: Scalar>(cache: Option<&[S]>, j: usize) -> Option<S> {
+    cache.and_then(|c| c.get(j).copied())
+}
+
 /// γ · overlap · 1/(α + norm): one channel's term of Eq. (1), without a division.
 #[inline]
 fn choice_term<S: Scalar>(gamma: S, overlap: S, inverse_denominator: S) -> S {
@@ -590,10 +751,11 @@ fn overlaps<S: Scalar, const STATE: usize, const ACTION: usize>(
     node: &Category<S, STATE, ACTION>,
     pattern: &Pattern<S, STATE, ACTION>,
     gamma: &[S; 3],
+    cached_state_overlap: Option<S>,
 ) -> [S; 3] {
     let mut o = [S::ZERO; 3];
     if gamma[0] > S::ZERO {
-        o[0] = S::overlap(&pattern.state, &node.state);
+        o[0] = cached_state_overlap.unwrap_or_else(|| S::overlap(&pattern.state, &node.state));
     }
     if gamma[1] > S::ZERO {
         o[1] = S::overlap(&pattern.action, &node.action);
@@ -979,9 +1141,9 @@ mod tests {
     #[test]
     fn memory_is_weights_plus_a_constant() {
         use core::mem::size_of;
-        // One minefield node: 25 template values, 3 inverse choice denominators, a confidence
-        // and a last-used step.
-        assert_eq!(size_of::<Category<f32, 18, 5>>(), 25 * 4 + 3 * 4 + 4 + 4);
+        // One minefield node: 25 template values, 3 inverse choice denominators, the one-hot
+        // action index (1 byte, padded to 4), a confidence and a last-used step.
+        assert_eq!(size_of::<Category<f32, 18, 5>>(), 25 * 4 + 3 * 4 + 4 + 4 + 4);
         let per_node = size_of::<Category<f32, 18, 5>>();
         let n64 = size_of::<Falcon<f32, 18, 5, 64>>();
         let n256 = size_of::<Falcon<f32, 18, 5, 256>>();

@@ -101,6 +101,34 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         &self.net
     }
 
+    /// The previous reward r_{t−1} that the next learning step judges against.
+    pub fn previous_reward(&self) -> f32 {
+        self.previous_reward.to_f32()
+    }
+
+    /// Rebuilds an agent from its parts (for snapshots): the network and r_{t−1}, already
+    /// validated. No step is in progress.
+    #[cfg(feature = "serde")]
+    pub(crate) fn from_parts(
+        config: &Config,
+        net: Falcon<S, STATE, ACTION, CAP>,
+        previous_reward: S,
+    ) -> Self {
+        let mut agent = Self::new(config);
+        agent.net = net;
+        agent.previous_reward = previous_reward;
+        agent
+    }
+
+    /// Writes the parameters the agent runs with into `p` (for snapshots): the network's,
+    /// R-FALCON's options and the input policy.
+    #[cfg(feature = "serde")]
+    pub(crate) fn export_params(&self, p: &mut crate::params::Params) {
+        self.net.export_params(p);
+        p.reactive = self.options;
+        p.input_policy = self.input_policy;
+    }
+
     /// Starts a trial: `reward` is the reward value of the start position (the utility with
     /// immediate reward, 0 with delayed reward), the first r_{t−1}.
     pub fn begin_trial(&mut self, reward: f32) -> Result<(), Error> {

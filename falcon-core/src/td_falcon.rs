@@ -27,7 +27,7 @@ use rand_core::Rng;
 
 use crate::error::{Channel, Error, InputError};
 use crate::field::{self, ActionSet, InputPolicy, Pattern};
-use crate::network::{Falcon, LearnOutcome, Winner};
+use crate::network::{Choice, Falcon, LearnOutcome, Winner};
 use crate::params::{Config, Exploration, QReadout, SarsaMode, TdRule};
 use crate::policy::{self, EpsilonSchedule};
 use crate::scalar::Scalar;
@@ -90,6 +90,71 @@ struct Pending<S, const STATE: usize> {
     state: [S; STATE],
     action: usize,
     q: S,
+    /// The winner of the value query for (state, action): the learning search's first candidate.
+    winner: Option<Choice<S>>,
+}
+
+/// The state overlaps |s ∧ w_j^c1| of every committed node, kept between the calls of a step.
+///
+/// A TD-FALCON step needs the overlaps of the next state s' with every state template three
+/// times: for the TD target's next-state predictions, for the next step's predictions (same
+/// state), and for that step's learning search. The network changes in at most one node per
+/// learning presentation, so the agent computes them once, refreshes the changed nodes after
+/// learning, and reads no state template twice. Two buffers: the overlaps of the current state
+/// and, during `learn`, those of the next one.
+#[derive(Debug, Clone)]
+struct OverlapCache<S, const STATE: usize, const CAP: usize> {
+    buffers: [[S; CAP]; 2],
+    current: usize,
+    state: Option<[S; STATE]>,
+}
+
+impl<S: Scalar, const STATE: usize, const CAP: usize> OverlapCache<S, STATE, CAP> {
+    fn new() -> Self {
+        Self { buffers: [[S::ZERO; CAP]; 2], current: 0, state: None }
+    }
+
+    /// The overlaps of `state`, if they are the cached ones.
+    fn of(&self, state: &[S; STATE]) -> Option<&[S]> {
+        (self.state.as_ref() == Some(state)).then(|| &self.buffers[self.current][..])
+    }
+
+    /// Computes the overlaps of `state` into the current buffer.
+    fn fill<const ACTION: usize>(&mut self, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
+        net.state_overlaps(state, &mut self.buffers[self.current]);
+        self.state = Some(*state);
+    }
+
+    /// Computes the overlaps of the next state into the spare buffer.
+    fn fill_spare<const ACTION: usize>(
+        &mut self,
+        net: &Falcon<S, STATE, ACTION, CAP>,
+        state: &[S; STATE],
+    ) {
+        net.state_overlaps(state, &mut self.buffers[1 - self.current]);
+    }
+
+    /// The spare buffer.
+    fn spare(&self) -> &[S] {
+        &self.buffers[1 - self.current]
+    }
+
+    /// After learning: refreshes the changed nodes in the spare buffer and makes it current.
+    fn promote<const ACTION: usize>(
+        &mut self,
+        net: &Falcon<S, STATE, ACTION, CAP>,
+        state: &[S; STATE],
+        changed: impl Iterator<Item = usize>,
+    ) {
+        let spare = &mut self.buffers[1 - self.current];
+        for j in changed {
+            if let Some(slot) = spare.get_mut(j) {
+                *slot = net.state_overlap(j, state);
+            }
+        }
+        self.current = 1 - self.current;
+        self.state = Some(*state);
+    }
 }
 
 /// TD parameters converted to the scalar.
@@ -134,6 +199,7 @@ pub struct TdFalcon<S: Scalar, const STATE: usize, const ACTION: usize, const CA
     pending: Option<Pending<S, STATE>>,
     next_action: Option<usize>,
     stats: TdStats,
+    cache: OverlapCache<S, STATE, CAP>,
 }
 
 impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
@@ -162,6 +228,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             pending: None,
             next_action: None,
             stats: TdStats::default(),
+            cache: OverlapCache::new(),
         }
     }
 
@@ -203,6 +270,28 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         agent
     }
 
+    /// Writes the parameters the agent runs with into `p` (for snapshots): the network's, the
+    /// TD rule's, the exploration policy and the input policy. Scalars are converted back to
+    /// `f32` (exact for `f32`; the rounded values for fixed point).
+    #[cfg(feature = "serde")]
+    pub(crate) fn export_params(&self, p: &mut crate::params::Params) {
+        self.net.export_params(p);
+        let t = &self.td;
+        p.td = crate::params::TdParams {
+            rule: t.rule,
+            learning_rate: t.learning_rate.to_f32(),
+            discount: t.discount.to_f32(),
+            initial_q: t.initial_q.to_f32(),
+            readout: t.readout,
+            success_value: t.success_value.to_f32(),
+            failure_value: t.failure_value.to_f32(),
+            sarsa: t.sarsa,
+            immediate_reward_as_q: t.immediate_reward_as_q,
+        };
+        p.exploration = self.exploration;
+        p.input_policy = self.input_policy;
+    }
+
     /// Q(state, a) for every action in `valid` (`None` for the others), as §6.2 predicts them.
     pub fn q_values(
         &self,
@@ -211,7 +300,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     ) -> Result<[Option<f32>; ACTION], Error> {
         let state = self.load_state(state)?;
         let valid = valid.check(ACTION)?;
-        Ok(self.predict_q(&state, valid).map(|q| q.map(S::to_f32)))
+        Ok(self.predict_q(&state, valid, None).map(|q| q.map(S::to_f32)))
     }
 
     /// Senses `state`, chooses an action among `valid` by the exploration policy (or takes the
@@ -224,7 +313,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     ) -> Result<usize, Error> {
         let state = self.load_state(state)?;
         let valid = valid.check(ACTION)?;
-        let q = self.predict_q(&state, valid);
+        if self.cache.of(&state).is_none() {
+            self.cache.fill(&self.net, &state);
+        }
+        let choices = self.choices(&state, valid, self.cache.of(&state));
+        let q = self.q_of(&choices);
         let action = match self.next_action.take().filter(|&a| valid.contains(a)) {
             Some(a) => a,
             None => self.choose(&q, rng)?,
@@ -238,6 +331,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             state,
             action,
             q: q_sa,
+            winner: choices.get(action).copied().flatten(),
         });
         Ok(action)
     }
@@ -251,7 +345,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         rng: &mut R,
     ) -> Result<usize, Error> {
         let state = self.load_state(state)?;
-        let q = self.predict_q(&state, valid.check(ACTION)?);
+        let q = self.predict_q(&state, valid.check(ACTION)?, None);
         policy::greedy(&q, rng).ok_or(Error::Input(InputError::InvalidActionSet))
     }
 
@@ -265,14 +359,14 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     ) -> Result<StepReport, Error> {
         let pending = self.pending.ok_or(Error::NoPendingAction)?;
         let [r, _] = field::load_reward::<S>(reward, self.input_policy)?;
-        let m = match next {
-            Next::Success => self.td.success_value,
-            Next::Failure => self.td.failure_value,
+        let (m, next_state) = match next {
+            Next::Success => (self.td.success_value, None),
+            Next::Failure => (self.td.failure_value, None),
             Next::Continue { state, valid } | Next::Truncated { state, valid } => {
                 let state = self.load_state(state)?;
                 let valid = valid.check(ACTION)?;
                 let continues = matches!(next, Next::Continue { .. });
-                self.next_value(&state, valid, continues, rng)
+                (self.next_value(&state, valid, continues, rng), Some(state))
             }
         };
         let update = if self.td.immediate_reward_as_q {
@@ -297,7 +391,14 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             reward: field::reward_vector(update.q_new),
         };
         let gamma = self.net.contribution();
-        let outcome = self.net.learn(&pattern, &gamma);
+        let outcome = match self.cache.of(&pending.state) {
+            Some(o) => self.net.learn_with_state_overlaps(&pattern, &gamma, o, pending.winner),
+            None => self.net.learn(&pattern, &gamma),
+        };
+        match next_state {
+            Some(s) => self.cache.promote(&self.net, &s, outcome.changed_nodes()),
+            None => self.cache.state = None,
+        }
         if let LearnOutcome::Resonated { index } = outcome {
             self.net.reinforce(index);
         }
@@ -330,19 +431,41 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 
     /// Q(s, a) for the valid actions (spec §6.2).
-    fn predict_q(&self, state: &[S; STATE], valid: ActionSet) -> [Option<S>; ACTION] {
+    /// Q(s, a) for the valid actions (spec §6.2), from cached state overlaps if given.
+    fn predict_q(
+        &self,
+        state: &[S; STATE],
+        valid: ActionSet,
+        overlaps: Option<&[S]>,
+    ) -> [Option<S>; ACTION] {
+        self.q_of(&self.choices(state, valid, overlaps))
+    }
+
+    /// The value query's winner for every valid action.
+    fn choices(
+        &self,
+        state: &[S; STATE],
+        valid: ActionSet,
+        overlaps: Option<&[S]>,
+    ) -> [Option<Choice<S>>; ACTION] {
         let gamma = self.net.contribution();
-        self.net
-            .predict_actions(state, valid, &gamma)
-            .map(|choice| {
-                choice.map(|c| {
-                    let template = match c.winner {
-                        Winner::Committed(j) => self.net.categories().get(j).map(|n| &n.reward),
-                        Winner::Uncommitted => None,
-                    };
-                    td::readout(self.td.readout, template, self.td.initial_q)
-                })
+        match overlaps {
+            Some(o) => self.net.predict_actions_with_state_overlaps(state, o, valid, &gamma),
+            None => self.net.predict_actions(state, valid, &gamma),
+        }
+    }
+
+    /// The Q values read from the winners (spec §6.2, Eq. 7).
+    fn q_of(&self, choices: &[Option<Choice<S>>; ACTION]) -> [Option<S>; ACTION] {
+        choices.map(|choice| {
+            choice.map(|c| {
+                let template = match c.winner {
+                    Winner::Committed(j) => self.net.categories().get(j).map(|n| &n.reward),
+                    Winner::Uncommitted => None,
+                };
+                td::readout(self.td.readout, template, self.td.initial_q)
             })
+        })
     }
 
     fn choose<R: Rng + ?Sized>(&self, q: &[Option<S>], rng: &mut R) -> Result<usize, Error> {
@@ -359,7 +482,8 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         continues: bool,
         rng: &mut R,
     ) -> S {
-        let q = self.predict_q(state, valid);
+        self.cache.fill_spare(&self.net, state);
+        let q = self.predict_q(state, valid, Some(self.cache.spare()));
         if !self.td.rule.is_sarsa() {
             return q
                 .iter()
