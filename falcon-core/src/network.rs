@@ -776,9 +776,13 @@ fn learn_channel<S: Scalar>(w: &mut [S], x: &[S], beta: S) {
     let keep = S::ONE.sat_sub(beta);
     for (wi, &xi) in w.iter_mut().zip(x) {
         let old = *wi;
+        // Exactly, (1 − β)w + β(x ∧ w) ≤ w; the two rounded products can sum to one unit
+        // above w (I16F16: (1 − β)·0.5 and β·0.5 both rounding up when β's last bit is set;
+        // found by the `learn_sequence`/`params` fuzz targets), so the result is capped at w.
         *wi = keep
             .sat_mul(old)
             .sat_add(beta.sat_mul(xi.fuzzy_and(old)))
+            .fuzzy_and(old)
             .clamp01();
         debug_assert!(*wi <= old, "fuzzy-ART learning never increases a weight");
     }

@@ -45,7 +45,7 @@
 //! | inputs, weights | ≤ Δ/2 (conversion from `f32`, rounded) | then exact: template learning takes minima |
 //! | overlaps and norms | exact (sums of exact values) | fixed-point addition does not round |
 //! | inverse denominator | ≤ Δ/2 | one rounded division |
-//! | choice value T | ≤ (1 + Σ_k γ_k·|x_k|)·Δ/2 ≈ 2·10⁻⁴ for the minefield | the overlap multiplies the inverse's error |
+//! | choice value T | ≤ (Σ_k γ_k·|x_k| + Σ_{k: γ_k > 0} (1 + γ_k))·Δ/2 ≈ 5·10⁻⁵ for the minefield (so 2·10⁻⁴ leaves room) | per channel γ·(o·(1/d)): the overlap multiplies the inverse's error, and both products round |
 //! | match test | exact comparison of |x ∧ w| with ρ·|x| (product rounded by ≤ Δ/2) | |
 //! | Q_new of one TD update | ≤ 2Δ ≈ 3·10⁻⁵ | three rounded products |
 //! | confidences | ≤ Δ/2 per update; a decay step c·δ below Δ/2 rounds to 0 | |
@@ -136,12 +136,32 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
     }
 
     /// The overlap `|x ∧ w|` of two vectors.
-    #[inline]
+    ///
+    /// The sum runs in four interleaved lanes (element i goes to lane i mod 4), added as
+    /// (l0 + l1) + (l2 + l3) at the end. The order is written out, so every target computes the
+    /// same `f32` result, and the compiler can map the lanes onto SIMD registers: this is the
+    /// one pass over the state templates that dominates a step.
+    #[inline(always)]
     fn overlap(x: &[Self], w: &[Self]) -> Self {
         debug_assert_eq!(x.len(), w.len());
-        x.iter()
-            .zip(w)
-            .fold(Self::ZERO, |acc, (&xi, &wi)| acc.sat_add(xi.fuzzy_and(wi)))
+        let n = x.len().min(w.len());
+        let (x, w) = (&x[..n], &w[..n]);
+        let mut l = [Self::ZERO; 4];
+        let mut i = 0;
+        while i + 4 <= n {
+            l[0] = l[0].sat_add(x[i].fuzzy_and(w[i]));
+            l[1] = l[1].sat_add(x[i + 1].fuzzy_and(w[i + 1]));
+            l[2] = l[2].sat_add(x[i + 2].fuzzy_and(w[i + 2]));
+            l[3] = l[3].sat_add(x[i + 3].fuzzy_and(w[i + 3]));
+            i += 4;
+        }
+        let mut k = 0;
+        while i < n {
+            l[k] = l[k].sat_add(x[i].fuzzy_and(w[i]));
+            i += 1;
+            k += 1;
+        }
+        l[0].sat_add(l[1]).sat_add(l[2].sat_add(l[3]))
     }
 }
 

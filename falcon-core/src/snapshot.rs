@@ -172,12 +172,8 @@ pub const fn max_len(state: usize, action: usize, capacity: usize) -> usize {
         .saturating_add(3)
         .saturating_mul(4)
         .saturating_add(5);
-    let fixed = HEADER_MAX_LEN
-        + SHAPE_MAX_LEN
-        + PARAMS_MAX_LEN
-        + COUNTERS_MAX_LEN
-        + TAIL_MAX_LEN
-        + CRC_LEN;
+    let fixed =
+        HEADER_MAX_LEN + SHAPE_MAX_LEN + PARAMS_MAX_LEN + COUNTERS_MAX_LEN + TAIL_MAX_LEN + CRC_LEN;
     per_node.saturating_mul(capacity).saturating_add(fixed)
 }
 
@@ -387,10 +383,7 @@ impl fmt::Display for SnapshotError {
             Self::Truncated {
                 expected: Some(expected),
                 found,
-            } => write!(
-                f,
-                "snapshot truncated: {found} bytes of {expected}"
-            ),
+            } => write!(f, "snapshot truncated: {found} bytes of {expected}"),
             Self::Truncated {
                 expected: None,
                 found,
@@ -403,10 +396,9 @@ impl fmt::Display for SnapshotError {
             Self::KindMismatch { expected, found } => {
                 write!(f, "snapshot holds a {found}, not a {expected}")
             }
-            Self::ScalarMismatch { expected, found } => write!(
-                f,
-                "snapshot network computes in {found}, not in {expected}"
-            ),
+            Self::ScalarMismatch { expected, found } => {
+                write!(f, "snapshot network computes in {found}, not in {expected}")
+            }
             Self::ShapeMismatch { expected, found } => write!(
                 f,
                 "snapshot has {} state and {} action values, the network takes {} and {}",
@@ -1047,9 +1039,7 @@ fn frame(bytes: &[u8]) -> Result<(u16, &[u8]), SnapshotError> {
     let (length, rest) = postcard::take_from_bytes::<u32>(rest).map_err(header_error)?;
     let header_len = found - rest.len();
     let body_len = usize::try_from(length).unwrap_or(usize::MAX);
-    let expected = header_len
-        .saturating_add(body_len)
-        .saturating_add(CRC_LEN);
+    let expected = header_len.saturating_add(body_len).saturating_add(CRC_LEN);
     if found < expected {
         return Err(SnapshotError::Truncated {
             expected: Some(expected),
@@ -1538,7 +1528,14 @@ mod tests {
 
     #[test]
     fn varint_lengths() {
-        for (n, len) in [(0, 1), (127, 1), (128, 2), (16_383, 2), (16_384, 3), (u32::MAX, 5)] {
+        for (n, len) in [
+            (0, 1),
+            (127, 1),
+            (128, 2),
+            (16_383, 2),
+            (16_384, 3),
+            (u32::MAX, 5),
+        ] {
             assert_eq!(varint_len(n), len);
             assert_eq!(postcard::experimental::serialized_size(&n).unwrap(), len);
         }
@@ -1680,7 +1677,11 @@ mod tests {
         std::fs::create_dir_all(golden_path("")).unwrap();
         std::fs::write(golden_path("td_f32_v1.bin"), td_bytes(&golden_td_f32())).unwrap();
         #[cfg(feature = "fixed")]
-        std::fs::write(golden_path("td_i16f16_v1.bin"), td_bytes(&golden_td_fixed())).unwrap();
+        std::fs::write(
+            golden_path("td_i16f16_v1.bin"),
+            td_bytes(&golden_td_fixed()),
+        )
+        .unwrap();
         let r = golden_r_f32();
         std::fs::write(
             golden_path("r_f32_v1.bin"),
@@ -1752,7 +1753,10 @@ mod tests {
             );
             let bits = |q: [Option<f32>; 4]| q.map(|v| v.map(f32::to_bits));
             assert_eq!(bits(qa), bits(qb));
-            let (mut r1, mut r2) = (Pcg32::seed_from_u64(i.into()), Pcg32::seed_from_u64(i.into()));
+            let (mut r1, mut r2) = (
+                Pcg32::seed_from_u64(i.into()),
+                Pcg32::seed_from_u64(i.into()),
+            );
             assert_eq!(
                 agent.act_greedy(&s, valid, &mut r1).unwrap(),
                 loaded.act_greedy(&s, valid, &mut r2).unwrap()
@@ -1825,7 +1829,10 @@ mod tests {
                 let err = TdFalcon::<f32, 4, 3, 8>::load(&b).unwrap_err();
                 assert_eq!(inspect(&b).unwrap_err(), err);
                 if i >= header {
-                    assert!(matches!(err, SnapshotError::BadCrc { .. }), "{i}.{bit}: {err}");
+                    assert!(
+                        matches!(err, SnapshotError::BadCrc { .. }),
+                        "{i}.{bit}: {err}"
+                    );
                     crc_errors += 1;
                 }
             }
@@ -1898,7 +1905,13 @@ mod tests {
             reseal(&mut b);
             if let Ok(agent) = TdFalcon::<f32, 4, 3, 8>::load(&b) {
                 loaded += 1;
-                assert!(agent.network().categories().iter().all(|n| n.is_well_formed()));
+                assert!(
+                    agent
+                        .network()
+                        .categories()
+                        .iter()
+                        .all(|n| n.is_well_formed())
+                );
                 assert!(agent.network().len() <= 8);
             }
         }
@@ -1937,7 +1950,9 @@ mod tests {
         reseal(&mut b);
         assert!(matches!(
             TdFalcon::<f32, 4, 3, 8>::load(&b),
-            Err(SnapshotError::InvalidParams(ParamError::OutOfUnitRange { .. }))
+            Err(SnapshotError::InvalidParams(
+                ParamError::OutOfUnitRange { .. }
+            ))
         ));
         // An unknown enum tag (the TD rule).
         let mut b = bytes.clone();
@@ -2048,7 +2063,13 @@ mod tests {
         let mut b = bytes.clone();
         b[0] = b'X';
         assert_eq!(inspect(&b).unwrap_err(), SnapshotError::BadMagic);
-        assert_eq!(inspect(b"FL").unwrap_err(), SnapshotError::Truncated { expected: None, found: 2 });
+        assert_eq!(
+            inspect(b"FL").unwrap_err(),
+            SnapshotError::Truncated {
+                expected: None,
+                found: 2
+            }
+        );
         assert_eq!(inspect(b"XY").unwrap_err(), SnapshotError::BadMagic);
     }
 
@@ -2101,8 +2122,13 @@ mod tests {
         let gamma = net.contribution();
         for i in 0..6 {
             let x = i as f32 / 6.0;
-            let pat = Pattern::new(&[x, 1.0 - x], &[1.0], &[0.5, 0.5], crate::InputPolicy::Reject)
-                .unwrap();
+            let pat = Pattern::new(
+                &[x, 1.0 - x],
+                &[1.0],
+                &[0.5, 0.5],
+                crate::InputPolicy::Reject,
+            )
+            .unwrap();
             net.learn(&pat, &gamma);
             net.end_step();
         }

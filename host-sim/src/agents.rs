@@ -128,6 +128,10 @@ pub trait Learner: Send {
     fn end_trial(&mut self);
     /// Node count and counters.
     fn stats(&self) -> LearnerStats;
+    /// A snapshot of what the learner has learned ([`crate::persist`]), if it has a format.
+    fn snapshot(&self) -> Result<Option<Vec<u8>>, falcon_core::SnapshotError> {
+        Ok(None)
+    }
 }
 
 /// Builds the learner of `spec`; `None` if the capacity is not in the menu. The baselines
@@ -211,6 +215,13 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Td<S, CAP> {
             clamps: self.0.stats().clamps,
         }
     }
+
+    fn snapshot(&self) -> Result<Option<Vec<u8>>, falcon_core::SnapshotError> {
+        let mut buf = vec![0; self.0.snapshot_len()];
+        let n = self.0.save(&mut buf)?.len();
+        buf.truncate(n);
+        Ok(Some(buf))
+    }
 }
 
 struct Reactive<S: Scalar, const CAP: usize>(Box<RFalcon<S, STATE_DIM, ACTIONS, CAP>>);
@@ -244,5 +255,12 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Reactive<S, CAP> {
             drops: net.stats().drops,
             clamps: 0,
         }
+    }
+
+    fn snapshot(&self) -> Result<Option<Vec<u8>>, falcon_core::SnapshotError> {
+        let mut buf = vec![0; self.0.snapshot_len()];
+        let n = self.0.save(&mut buf)?.len();
+        buf.truncate(n);
+        Ok(Some(buf))
     }
 }

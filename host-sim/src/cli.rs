@@ -1,4 +1,5 @@
-//! The command line: `run`, `paper`, and with no subcommand the headline experiment.
+//! The command line: `run`, `paper`, `compare`, `eval`, `inspect`, and with no subcommand the
+//! headline experiment.
 //!
 //! Every error prints one line on stderr and exits with status 2.
 
@@ -34,6 +35,12 @@ pub enum Command {
     Paper(PaperArgs),
     /// Run the core and the f64 reference implementation in lockstep and compare them.
     Compare(crate::compare::CompareArgs),
+    /// Play greedy trials with a saved agent (no learning) and report its success rate.
+    Eval(crate::persist::EvalArgs),
+    /// Describe a saved agent: parameters, nodes, a confidence histogram, its rules.
+    Inspect(crate::persist::InspectArgs),
+    /// Time the core's step against the reference implementation and a roofline.
+    Bench(crate::bench::BenchArgs),
 }
 
 /// The reward scheme of the task (spec §7.5).
@@ -180,6 +187,9 @@ pub struct RunArgs {
     /// beside it with `-normalized-step` and `-nodes` added to the name.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Save the agent of run 1 after its last trial as a snapshot (for `eval` and `inspect`).
+    #[arg(long)]
+    pub save: Option<PathBuf>,
 }
 
 /// `paper`: the full comparison.
@@ -213,6 +223,9 @@ pub fn main() -> i32 {
         Some(Command::Run(args)) => run(&args),
         Some(Command::Paper(args)) => crate::paper::paper(&args),
         Some(Command::Compare(args)) => crate::compare::compare(&args),
+        Some(Command::Eval(args)) => crate::persist::eval(&args),
+        Some(Command::Inspect(args)) => crate::persist::inspect(&args),
+        Some(Command::Bench(args)) => crate::bench::bench(&args),
         None => headline(),
     };
     match result {
@@ -305,18 +318,36 @@ pub fn progress(len: u64, quiet: bool, label: &str) -> ProgressBar {
 
 /// Runs an experiment with a progress bar; returns the block summaries and the timing.
 pub fn execute(exp: &Experiment, quiet: bool, label: &str) -> (Vec<BlockSummary>, Timing) {
+    let (blocks, timing, _) = execute_keeping(exp, quiet, label, false);
+    (blocks, timing)
+}
+
+/// [`execute`]; with `keep_first`, also returns the snapshot of run 1 after its last trial.
+pub fn execute_keeping(
+    exp: &Experiment,
+    quiet: bool,
+    label: &str,
+    keep_first: bool,
+) -> (Vec<BlockSummary>, Timing, experiment::RunSnapshot) {
     let bar = progress(u64::from(exp.runs), quiet, label);
     let start = Instant::now();
-    let results = experiment::run_all(exp, &|| bar.inc(1));
+    let (results, snapshot) = experiment::run_all_keeping(exp, &|| bar.inc(1), keep_first);
     bar.finish_and_clear();
     let timing = Timing::of(&results, start.elapsed().as_secs_f64());
-    (experiment::summarize(&results), timing)
+    (experiment::summarize(&results), timing, snapshot)
 }
 
 fn run(args: &RunArgs) -> Result<(), CliError> {
     let exp = experiment(args.agent, args.reward, &args.protocol, &args.options)?;
+    if args.save.is_some() && !args.agent.is_falcon() {
+        return Err(CliError(format!(
+            "{} has no snapshot format; --save works with the FALCON agents",
+            args.agent.paper_name()
+        )));
+    }
     let label = format!("{} {:?}", args.agent.paper_name(), args.reward);
-    let (blocks, timing) = execute(&exp, args.protocol.quiet, &label);
+    let (blocks, timing, snapshot) =
+        execute_keeping(&exp, args.protocol.quiet, &label, args.save.is_some());
     println!(
         "{}, {} reward, {} trials x {} runs, seed {}, capacity {}",
         args.agent.paper_name(),
@@ -328,6 +359,19 @@ fn run(args: &RunArgs) -> Result<(), CliError> {
     );
     print!("{}", report::table(&blocks));
     println!("{}", report::throughput(&timing));
+    if let Some(path) = &args.save {
+        let bytes = snapshot
+            .transpose()?
+            .flatten()
+            .ok_or_else(|| CliError("the agent left no snapshot".into()))?;
+        let info = crate::persist::save_file(path, &bytes)?;
+        println!(
+            "saved run 1 ({} nodes, {} bytes) to {}",
+            info.nodes,
+            info.len,
+            path.display()
+        );
+    }
     if let Some(path) = &args.json {
         let doc = report::to_json(config_json(&exp, args.reward), &blocks, &timing);
         report::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
@@ -401,6 +445,7 @@ fn headline() -> Result<(), CliError> {
         json: Some(PathBuf::from("out/headline.json")),
         csv: None,
         plot: Some(PathBuf::from("out/headline-success.svg")),
+        save: None,
     };
     println!("Headline experiment of the paper (run `host-sim --help` for the others).");
     run(&args)?;

@@ -32,11 +32,21 @@
 //! - **Learning.** Both agents `learn` the step; their learning outcomes (resonance with node j,
 //!   commit, eviction, overwrite, drop; for R-FALCON also reward or penalty) and Q_new are
 //!   compared, then the node counts, every template value and every confidence.
+//! - **Near-ties in learning.** A learning search can legitimately end differently when one of
+//!   its decisions sits on a knife edge: two choice values within [`CHOICE_TOLERANCE`], a match
+//!   value within [`MATCH_TOLERANCE`] of a vigilance (baseline or raised by match tracking), or
+//!   two eviction candidates whose confidences are within [`CONFIDENCE_TOLERANCE`]. The minefield
+//!   makes such exact ties common: sonar readings are 1/k, so a state match of exactly 1.2/6 =
+//!   0.2 = ρ̄ happens, and which side of ρ̄ it falls on is decided by rounding alone.
+//!   [`learning_near_tie`] checks the reference's network for such a decision; when it finds one,
+//!   the mismatch is counted as a near-tie and (unless `--strict`) the reference adopts the core's
+//!   nodes, so that the comparison goes on from a common state. A mismatch without a near-tie is
+//!   *unexplained*: it is a discrepancy between the implementations, and nothing is re-synchronized.
 //!
 //! The first disagreement of any kind (winner, action, learning outcome or node count) is the
-//! *first divergence*; the counters say how many of each kind followed. A learning outcome that
-//! differs means the networks no longer hold the same nodes; later value differences are a
-//! consequence of it.
+//! *first divergence*, with a flag saying whether it was a near-tie; the counters say how many of
+//! each kind followed. With `--strict`, a learning mismatch leaves the networks with different
+//! nodes, and later differences are its consequences.
 //!
 //! # JSON
 //!
@@ -50,11 +60,12 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use falcon_core::{
-    ActionSet, CapacityPolicy, Exploration, Feedback, InputPolicy, LearnOutcome, Next, Params,
-    Pattern, QReadout, RFalcon, SarsaMode, TdFalcon, TdRule, Winner,
+    ActionSet, CapacityPolicy, Category, Exploration, Feedback, InputPolicy, LearnOutcome, Next,
+    Params, Pattern, QReadout, RFalcon, SarsaMode, TdFalcon, TdRule, Winner,
 };
-use minefield::{ACTIONS, Config as FieldConfig, Minefield, Observation, Outcome, RewardScheme,
-    STATE_DIM, Step};
+use minefield::{
+    ACTIONS, Config as FieldConfig, Minefield, Observation, Outcome, RewardScheme, STATE_DIM, Step,
+};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 
@@ -62,9 +73,9 @@ use crate::agents::{AgentKind, CAPACITIES, DEFAULT_CAPACITY};
 use crate::cli::{CliError, OptionArgs, Readout, Reward};
 use crate::experiment::run_seeds;
 use crate::reference::{
-    RefConfidenceParams, RefDecayOn, RefEpsilonSchedule, RefLearnOutcome, RefNext, RefOnCapacity,
-    RefParams, RefPolicy, RefQReadout, RefReactiveAgent, RefSarsaMode, RefTdAgent, RefTdRule,
-    RefTieBreak,
+    RefConfidenceParams, RefDecayOn, RefEpsilonSchedule, RefLearnOutcome, RefNetwork, RefNext,
+    RefNode, RefOnCapacity, RefParams, RefPolicy, RefQReadout, RefReactiveAgent, RefSarsaMode,
+    RefTdAgent, RefTdRule, RefTieBreak,
 };
 use crate::report;
 
@@ -74,6 +85,29 @@ use crate::report;
 /// α + |w| (Eq. 1); its `f32` relative rounding error is bounded by about 25 · 2⁻²⁴ ≈ 1.5e-6,
 /// and T ≤ 1. The tolerance leaves a factor of about 7 over that bound.
 pub const CHOICE_TOLERANCE: f64 = 1e-5;
+
+/// A match value closer than this to the vigilance it is tested against is a near-tie.
+///
+/// m = |x ∧ w| / |x| (Eq. 3) is a quotient of two sums of at most 18 values; its `f32` error is
+/// bounded by about 37 · 2⁻²⁴ ≈ 2.2e-6 (m ≤ 1), and the vigilance itself is the same `f32` value
+/// on both sides. Factor of about 4 over the bound.
+pub const MATCH_TOLERANCE: f64 = 1e-5;
+
+/// Two confidences closer than this are a near-tie of the eviction order.
+///
+/// A confidence is decayed at every step (c ← c − δc) and reinforced or penalized on some: each
+/// update rounds once or twice in `f32`, so after N steps the error grows like √N · 2⁻²⁴ (a few
+/// 1e-6 after 10⁴ steps; worst case N · 6e-8). 1e-4 covers 1,600 steps of worst-case growth and
+/// any realistic run.
+pub const CONFIDENCE_TOLERANCE: f64 = 1e-4;
+
+/// Two Q values closer than this are a near-tie of the greedy choice.
+///
+/// Q is read from a reward template that holds a TD estimate Q_new (§6.4): about four roundings
+/// per update (≈ 2.4e-7 relative), and each update starts from earlier estimates (the cached Q and
+/// the next-state value M), so the errors propagate along the bootstrapping chains, damped by
+/// α(1 − Q) and αγ. Measured over 300 minefield trials: at most 5e-7. Factor 20 over that.
+pub const Q_TOLERANCE: f64 = 1e-5;
 
 /// Arguments of `compare`.
 #[derive(Debug, Clone, clap::Args)]
@@ -96,6 +130,9 @@ pub struct CompareArgs {
     /// Write the comparison as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Never re-synchronize the reference's nodes after a near-tie in learning.
+    #[arg(long)]
+    pub strict: bool,
     /// Spec options.
     #[command(flatten)]
     pub options: OptionArgs,
@@ -117,6 +154,8 @@ pub struct LockstepSpec {
     pub seed: u64,
     /// Capacity: one of [`CAPACITIES`] or 1, 2, 4, 8 (small ones for tests).
     pub capacity: usize,
+    /// Never re-synchronize after a near-tie in learning (the networks then part for good).
+    pub strict: bool,
 }
 
 /// A difference between core and reference.
@@ -131,6 +170,9 @@ pub enum DivergenceKind {
     Learn,
     /// The node counts differ.
     NodeCount,
+    /// A template value differs by more than [`Q_TOLERANCE`] or a confidence by more than
+    /// [`CONFIDENCE_TOLERANCE`].
+    Weights,
 }
 
 /// The first disagreement of a lockstep run.
@@ -158,6 +200,8 @@ pub struct Divergence {
     pub value_margin: Option<f64>,
     /// What differed, in words.
     pub detail: String,
+    /// The near-tie that explains it (`None`: unexplained, a discrepancy).
+    pub near_tie: Option<String>,
 }
 
 /// The result of a lockstep run; the JSON document of `compare` has these keys.
@@ -171,10 +215,12 @@ pub struct Comparison {
     pub action_agreement: f64,
     /// Moves where the actions differed.
     pub action_disagreements: u64,
-    /// Largest |Q_core − Q_ref| over every valid action of every query (R-FALCON: the
-    /// action-template readout).
+    /// Largest |Q_core − Q_ref| over the valid actions of every query whose winners agree
+    /// (R-FALCON: the action-template readout). A near-tie winner mismatch reads another node's
+    /// value; those queries are counted in `near_ties` instead.
     pub max_q_diff: f64,
-    /// Largest |Q_new,core − Q_new,ref| over the learning steps (TD-FALCON).
+    /// Largest |Q_new,core − Q_new,ref| over the learning steps without a near-tie (TD-FALCON):
+    /// a near-tie of the cached Q(s, a) or of the next-state value M changes the TD target.
     pub max_q_new_diff: f64,
     /// Largest |T_core − T_ref| of the winner's choice value, over queries with the same winner.
     pub max_choice_diff: f64,
@@ -184,7 +230,7 @@ pub struct Comparison {
     pub max_confidence_diff: f64,
     /// Largest |ε_core − ε_ref| at the start of a trial (before the reference takes the core's).
     pub max_epsilon_diff: f64,
-    /// Largest |nodes_core − nodes_ref| after any step.
+    /// Largest |nodes_core − nodes_ref| after any step (after a near-tie re-synchronization).
     pub node_count_diff_max: usize,
     /// Committed nodes at the end: core.
     pub core_nodes: usize,
@@ -196,12 +242,26 @@ pub struct Comparison {
     pub winner_mismatches: u64,
     /// Of those, the near-ties (reference margin below [`CHOICE_TOLERANCE`]).
     pub near_ties: u64,
+    /// Action disagreements explained by a near-tie (of Q values, or of a winner at that step).
+    pub action_near_ties: u64,
     /// Learning presentations whose outcomes differed.
     pub learn_mismatches: u64,
+    /// Of those, the near-ties ([`learning_near_tie`]).
+    pub learn_near_ties: u64,
+    /// Steps after which the reference adopted the core's nodes because the step had a near-tie
+    /// (0 when strict).
+    pub node_resyncs: u64,
+    /// Steps after which a template value differed by more than [`Q_TOLERANCE`] or a confidence
+    /// by more than [`CONFIDENCE_TOLERANCE`] (with equal node counts).
+    pub weight_mismatches: u64,
+    /// Disagreements of any kind that no near-tie explains: discrepancies.
+    pub unexplained: u64,
     /// Times the reference's generator was re-synchronized to the core's.
     pub rng_resyncs: u64,
     /// The first disagreement, `None` (JSON `null`) if there was none.
     pub first_divergence: Option<Divergence>,
+    /// The first disagreement that no near-tie explains, `None` if there was none.
+    pub first_unexplained: Option<Divergence>,
 }
 
 /// A parameter the reference cannot mirror.
@@ -362,6 +422,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), CliError> {
         trials: args.trials,
         seed: args.seed,
         capacity: args.capacity,
+        strict: args.strict,
     };
     let result = lockstep(&spec)?;
     println!(
@@ -382,53 +443,90 @@ pub fn compare(args: &CompareArgs) -> Result<(), CliError> {
 /// The readable report of a comparison.
 pub fn summary_text(c: &Comparison) -> String {
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "  moves                {:>10}   identical actions {:.5} ({} differ)",
-        c.steps, c.action_agreement, c.action_disagreements
+    let mut line = |label: &str, value: String| {
+        let _ = writeln!(out, "  {label:<24}{value}");
+    };
+    line(
+        "moves",
+        format!(
+            "{}; identical actions {:.5} ({} differ, {} of them near-ties)",
+            c.steps, c.action_agreement, c.action_disagreements, c.action_near_ties
+        ),
     );
-    let _ = writeln!(out, "  max |Q diff|         {:>10.3e}", c.max_q_diff);
-    let _ = writeln!(out, "  max |Q_new diff|     {:>10.3e}", c.max_q_new_diff);
-    let _ = writeln!(out, "  max |choice diff|    {:>10.3e}", c.max_choice_diff);
-    let _ = writeln!(out, "  max |weight diff|    {:>10.3e}", c.max_weight_diff);
-    let _ = writeln!(out, "  max |confidence diff|{:>10.3e}", c.max_confidence_diff);
-    let _ = writeln!(out, "  max |epsilon diff|   {:>10.3e}", c.max_epsilon_diff);
-    let _ = writeln!(
-        out,
-        "  nodes                {:>10}   core {} / reference {}, largest difference {}",
-        "", c.core_nodes, c.reference_nodes, c.node_count_diff_max
+    line("max |Q diff|", format!("{:.3e}", c.max_q_diff));
+    line("max |Q_new diff|", format!("{:.3e}", c.max_q_new_diff));
+    line("max |choice diff|", format!("{:.3e}", c.max_choice_diff));
+    line("max |weight diff|", format!("{:.3e}", c.max_weight_diff));
+    line(
+        "max |confidence diff|",
+        format!("{:.3e}", c.max_confidence_diff),
     );
-    let _ = writeln!(
-        out,
-        "  winner queries       {:>10}   {} differ ({} near-ties under {:.0e})",
-        c.winner_queries, c.winner_mismatches, c.near_ties, CHOICE_TOLERANCE
+    line("max |epsilon diff|", format!("{:.3e}", c.max_epsilon_diff));
+    line(
+        "nodes",
+        format!(
+            "core {} / reference {}; largest difference {}",
+            c.core_nodes, c.reference_nodes, c.node_count_diff_max
+        ),
     );
-    let _ = writeln!(
-        out,
-        "  learning mismatches  {:>10}   generator re-syncs {}",
-        c.learn_mismatches, c.rng_resyncs
+    line(
+        "winner queries",
+        format!(
+            "{}; {} differ ({} near-ties under {CHOICE_TOLERANCE:.0e})",
+            c.winner_queries, c.winner_mismatches, c.near_ties
+        ),
     );
-    match &c.first_divergence {
-        None => {
-            let _ = writeln!(out, "  first divergence     none");
-        }
-        Some(d) => {
-            let _ = writeln!(
-                out,
-                "  first divergence     trial {}, step {}: {:?}, {}",
-                d.trial, d.step, d.kind, d.detail
-            );
-            let _ = writeln!(
-                out,
-                "    actions core {:?} / reference {:?}; choice margin {:.3e}; value margin {}",
-                d.core_action,
-                d.reference_action,
-                d.choice_margin,
-                d.value_margin
-                    .map_or_else(|| "-".to_string(), |m| format!("{m:.3e}"))
-            );
-            let _ = writeln!(out, "    core values      {}", values_text(&d.core_values));
-            let _ = writeln!(out, "    reference values {}", values_text(&d.reference_values));
+    line(
+        "learning mismatches",
+        format!("{} ({} near-ties)", c.learn_mismatches, c.learn_near_ties),
+    );
+    line(
+        "node re-syncs",
+        format!("{} (steps with a near-tie)", c.node_resyncs),
+    );
+    line(
+        "weight mismatches",
+        format!("{} (steps beyond tolerance)", c.weight_mismatches),
+    );
+    line("unexplained", format!("{}", c.unexplained));
+    line("generator re-syncs", format!("{}", c.rng_resyncs));
+    for (label, d) in [
+        ("first divergence", &c.first_divergence),
+        ("first unexplained", &c.first_unexplained),
+    ] {
+        match d {
+            None => line(label, "none".into()),
+            Some(d) => {
+                line(
+                    label,
+                    format!(
+                        "trial {}, step {}: {:?}: {}",
+                        d.trial, d.step, d.kind, d.detail
+                    ),
+                );
+                if let Some(why) = &d.near_tie {
+                    line("", format!("near-tie: {why}"));
+                }
+                line(
+                    "",
+                    format!(
+                        "actions core {:?} / reference {:?}; choice margin {:.3e}; value margin {}",
+                        d.core_action,
+                        d.reference_action,
+                        d.choice_margin,
+                        d.value_margin
+                            .map_or_else(|| "-".to_string(), |m| format!("{m:.3e}"))
+                    ),
+                );
+                line(
+                    "",
+                    format!("core values      {}", values_text(&d.core_values)),
+                );
+                line(
+                    "",
+                    format!("reference values {}", values_text(&d.reference_values)),
+                );
+            }
         }
     }
     out
@@ -442,6 +540,289 @@ fn values_text(v: &[Option<f64>]) -> String {
     format!("[{}]", items.join(", "))
 }
 
+/// Where a learning search ends (spec §4, and the capacity rule of §8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SearchEnd {
+    /// Committed node `j` resonated and learned.
+    Resonated(usize),
+    /// The perfect-state-match overwrite replaced node `j`.
+    Overwritten(usize),
+    /// The uncommitted node won and the pattern became a new node.
+    Committed,
+    /// The uncommitted node won at capacity and node `j` was evicted for the pattern.
+    Evicted(usize),
+    /// The uncommitted node won at capacity and the pattern was dropped.
+    Dropped,
+}
+
+impl SearchEnd {
+    /// Where the core's search ended.
+    pub fn of_core(outcome: &LearnOutcome) -> Self {
+        match *outcome {
+            LearnOutcome::Resonated { index } => Self::Resonated(index),
+            LearnOutcome::Overwritten { index } => Self::Overwritten(index),
+            LearnOutcome::Committed { .. } => Self::Committed,
+            LearnOutcome::Evicted { index, .. } => Self::Evicted(index),
+            LearnOutcome::Dropped => Self::Dropped,
+        }
+    }
+
+    /// Where the reference's search ended.
+    pub fn of_reference(outcome: &RefLearnOutcome) -> Self {
+        match *outcome {
+            RefLearnOutcome::Resonated(j) => Self::Resonated(j),
+            RefLearnOutcome::Overwritten(j) => Self::Overwritten(j),
+            RefLearnOutcome::Committed(_) => Self::Committed,
+            RefLearnOutcome::Evicted { index, .. } => Self::Evicted(index),
+            RefLearnOutcome::Dropped => Self::Dropped,
+        }
+    }
+}
+
+/// The most search states [`learning_near_tie`] explores before it gives up (unexplained).
+const NEAR_TIE_SEARCH_LIMIT: usize = 100_000;
+
+/// Whether the learning presentation of `x` to `net` (the reference network *before* learning,
+/// at step `clock`) can end at `target` (where the core's search ended) when decisions that sit
+/// within the tolerances go the other way: returns those decisions in words, or `None` when
+/// `target` cannot be reached that way (a discrepancy).
+///
+/// It replays the reference's search (spec §4: candidates in decreasing choice value, ties by
+/// index, the uncommitted node after committed nodes of equal value; template matching against
+/// the current vigilance; match tracking; the perfect-state-match overwrite; the capacity rule
+/// of §8) and branches at every decision that `f32` and `f64` may take differently:
+///
+/// - **the next candidate**: another remaining node whose choice value is within
+///   [`CHOICE_TOLERANCE`] of the best one may come first (an exact tie counts too, unless the
+///   two nodes have the same templates on the channels that take part, so that both
+///   implementations compute the same value);
+/// - **resonance**: a match value within [`MATCH_TOLERANCE`] of the vigilance it is tested
+///   against (the baseline, or the state vigilance raised by match tracking) may pass or fail,
+///   except an exact match of 1 against a vigilance of 1;
+/// - **the overwrite option**: a state match within [`MATCH_TOLERANCE`] below 1 may count as 1;
+/// - **eviction**: any evictable node whose confidence is within [`CONFIDENCE_TOLERANCE`] of the
+///   lowest may be the victim.
+///
+/// The explanation with the fewest such decisions is returned.
+pub fn learning_near_tie(
+    net: &RefNetwork,
+    x: [&[f64]; 3],
+    gamma: [f64; 3],
+    clock: u64,
+    target: SearchEnd,
+) -> Option<String> {
+    let search = NearTieSearch {
+        net,
+        x,
+        gamma,
+        clock,
+        target,
+        t: net.choices(x, gamma),
+        ones: [
+            vec![1.0; x[0].len()],
+            vec![1.0; x[1].len()],
+            vec![1.0; x[2].len()],
+        ],
+        visited: std::cell::Cell::new(0),
+    };
+    let mut best: Option<Vec<String>> = None;
+    search.explore(
+        vec![false; net.len()],
+        net.params().vigilance,
+        Vec::new(),
+        &mut best,
+    );
+    best.filter(|flips| !flips.is_empty())
+        .map(|flips| flips.join("; "))
+}
+
+/// The state of [`learning_near_tie`]'s replay.
+struct NearTieSearch<'a> {
+    net: &'a RefNetwork,
+    x: [&'a [f64]; 3],
+    gamma: [f64; 3],
+    clock: u64,
+    target: SearchEnd,
+    t: Vec<f64>,
+    ones: [Vec<f64>; 3],
+    visited: std::cell::Cell<usize>,
+}
+
+impl NearTieSearch<'_> {
+    fn templates(&self, j: Option<usize>) -> [&[f64]; 3] {
+        match j {
+            Some(j) => self.net.weights(Some(j)),
+            None => [&self.ones[0], &self.ones[1], &self.ones[2]],
+        }
+    }
+
+    fn same_templates(&self, a: Option<usize>, b: Option<usize>) -> bool {
+        let (wa, wb) = (self.templates(a), self.templates(b));
+        (0..3).all(|k| self.gamma[k] <= 0.0 || wa[k] == wb[k])
+    }
+
+    fn value(&self, j: Option<usize>) -> f64 {
+        j.map_or(self.t[self.net.len()], |j| self.t[j])
+    }
+
+    /// Records `flips` if the search ended at the target with fewer flips than the best so far.
+    fn end(&self, end: SearchEnd, flips: Vec<String>, best: &mut Option<Vec<String>>) {
+        if end == self.target && best.as_ref().is_none_or(|b| flips.len() < b.len()) {
+            *best = Some(flips);
+        }
+    }
+
+    fn explore(
+        &self,
+        excluded: Vec<bool>,
+        rho: [f64; 3],
+        flips: Vec<String>,
+        best: &mut Option<Vec<String>>,
+    ) {
+        self.visited.set(self.visited.get() + 1);
+        if self.visited.get() > NEAR_TIE_SEARCH_LIMIT
+            || best.as_ref().is_some_and(|b| b.len() <= flips.len())
+        {
+            return;
+        }
+        let n = self.net.len();
+        let t = &self.t;
+        let mut order: Vec<usize> = (0..n).filter(|&i| !excluded[i]).collect();
+        order.sort_by(|&a, &b| t[b].total_cmp(&t[a]).then(a.cmp(&b)));
+        let split = order.iter().take_while(|&&i| t[i] >= t[n]).count();
+        let sequence: Vec<Option<usize>> = order[..split]
+            .iter()
+            .map(|&i| Some(i))
+            .chain([None])
+            .chain(order[split..].iter().map(|&i| Some(i)))
+            .collect();
+        let name = |j: Option<usize>| {
+            j.map_or_else(
+                || "the uncommitted node".to_string(),
+                |j| format!("node {j}"),
+            )
+        };
+        let top = sequence[0];
+        for (rank, &candidate) in sequence.iter().enumerate() {
+            let gap = self.value(top) - self.value(candidate);
+            let mut flips = flips.clone();
+            if rank > 0 {
+                if gap >= CHOICE_TOLERANCE {
+                    break;
+                }
+                if gap == 0.0 && self.same_templates(top, candidate) {
+                    continue;
+                }
+                flips.push(format!(
+                    "{} before {} (choice values differ by {gap:.3e})",
+                    name(candidate),
+                    name(top)
+                ));
+            }
+            match candidate {
+                None => self.uncommitted(flips, best),
+                Some(j) => self.candidate(j, excluded.clone(), rho, flips, best),
+            }
+        }
+    }
+
+    /// The uncommitted node won: commit, or the capacity rule.
+    fn uncommitted(&self, flips: Vec<String>, best: &mut Option<Vec<String>>) {
+        let p = self.net.params();
+        if self.net.len() < p.capacity {
+            return self.end(SearchEnd::Committed, flips, best);
+        }
+        if p.on_capacity == RefOnCapacity::RefuseToLearn {
+            return self.end(SearchEnd::Dropped, flips, best);
+        }
+        let mut victims: Vec<(usize, &RefNode)> = self
+            .net
+            .nodes()
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.last_used != self.clock)
+            .collect();
+        victims.sort_by(|(i, a), (j, b)| {
+            a.confidence
+                .total_cmp(&b.confidence)
+                .then(a.last_used.cmp(&b.last_used))
+                .then(i.cmp(j))
+        });
+        let Some(&(first, lowest)) = victims.first() else {
+            return self.end(SearchEnd::Dropped, flips, best);
+        };
+        for &(v, node) in &victims {
+            let gap = node.confidence - lowest.confidence;
+            if gap >= CONFIDENCE_TOLERANCE {
+                break;
+            }
+            let mut flips = flips.clone();
+            if v != first {
+                flips.push(format!(
+                    "eviction of node {v} instead of node {first} (confidences differ by {gap:.3e})"
+                ));
+            }
+            self.end(SearchEnd::Evicted(v), flips, best);
+        }
+    }
+
+    /// Committed node `j` is the candidate: template matching, resonance or reset.
+    fn candidate(
+        &self,
+        j: usize,
+        mut excluded: Vec<bool>,
+        rho: [f64; 3],
+        flips: Vec<String>,
+        best: &mut Option<Vec<String>>,
+    ) {
+        let p = self.net.params();
+        let m = self.net.match_values(Some(j), self.x);
+        let near: Vec<usize> = (0..3)
+            .filter(|&k| (m[k] - rho[k]).abs() < MATCH_TOLERANCE && !(m[k] == 1.0 && rho[k] == 1.0))
+            .collect();
+        excluded[j] = true;
+        // Every combination of the near-tie channels going the other way.
+        for mask in 0..(1u32 << near.len()) {
+            let mut flips = flips.clone();
+            let mut pass = [0, 1, 2].map(|k| m[k] >= rho[k]);
+            for (bit, &k) in near.iter().enumerate() {
+                if mask & (1 << bit) != 0 {
+                    pass[k] = !pass[k];
+                    flips.push(format!(
+                        "node {j}: match {:.12} on channel {} {} vigilance {:.12}",
+                        m[k],
+                        k + 1,
+                        if pass[k] { "passes" } else { "fails" },
+                        rho[k]
+                    ));
+                }
+            }
+            if pass.iter().all(|&ok| ok) {
+                self.end(SearchEnd::Resonated(j), flips, best);
+                continue;
+            }
+            if p.overwrite_on_perfect_state_match {
+                let near_one = m[0] != 1.0 && 1.0 - m[0] < MATCH_TOLERANCE;
+                if m[0] == 1.0 || near_one {
+                    let mut f = flips.clone();
+                    if near_one {
+                        f.push(format!("node {j}: state match {:.12} counts as 1", m[0]));
+                    }
+                    self.end(SearchEnd::Overwritten(j), f, best);
+                    if !near_one {
+                        continue;
+                    }
+                }
+            }
+            let mut rho = rho;
+            if pass[0] {
+                rho[0] = (m[0] + p.psi).min(1.0);
+            }
+            self.explore(excluded.clone(), rho, flips, best);
+        }
+    }
+}
+
 /// Runs core and reference in lockstep (see the module docs).
 pub fn lockstep(spec: &LockstepSpec) -> Result<Comparison, CliError> {
     macro_rules! menu {
@@ -452,7 +833,9 @@ pub fn lockstep(spec: &LockstepSpec) -> Result<Comparison, CliError> {
             }
         };
     }
-    menu!(1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192)
+    menu!(
+        1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192
+    )
 }
 
 fn run_with<const CAP: usize>(spec: &LockstepSpec) -> Result<Comparison, CliError> {
@@ -463,15 +846,25 @@ fn run_with<const CAP: usize>(spec: &LockstepSpec) -> Result<Comparison, CliErro
     let config = params.check()?;
     let reference = reference_params(&params, spec.capacity)?;
     let mut pair: Box<dyn Pair> = match spec.kind.td_rule() {
-        Some(_) => Box::new(TdPair::<CAP> {
-            core: Box::new(TdFalcon::new(&config)),
-            reference: RefTdAgent::new(reference, STATE_DIM, ACTIONS),
-        }),
-        None => Box::new(ReactivePair::<CAP> {
-            core: Box::new(RFalcon::new(&config)),
-            reference: RefReactiveAgent::new(reference, STATE_DIM, ACTIONS),
-            gamma: params.reactive.contribution,
-        }),
+        Some(_) => {
+            let reference = RefTdAgent::new(reference, STATE_DIM, ACTIONS);
+            Box::new(TdPair::<CAP> {
+                core: Box::new(TdFalcon::new(&config)),
+                shadow: reference.network().clone(),
+                reference,
+                state: Vec::new(),
+            })
+        }
+        None => {
+            let reference = RefReactiveAgent::new(reference, STATE_DIM, ACTIONS);
+            Box::new(ReactivePair::<CAP> {
+                core: Box::new(RFalcon::new(&config)),
+                shadow: reference.network().clone(),
+                reference,
+                gamma: params.reactive.contribution,
+                state: Vec::new(),
+            })
+        }
     };
     spec.field.validate()?;
     let (field_seed, agent_seed) = run_seeds(spec.seed, 0);
@@ -492,55 +885,71 @@ fn run_with<const CAP: usize>(spec: &LockstepSpec) -> Result<Comparison, CliErro
         loop {
             step_no += 1;
             let at = (trial, step_no);
-            let query = pair.query(&observation);
-            t.absorb_query(&query, at);
+            let query = pair.query(&observation, "");
+            let mut step_tie = t.absorb_query(&query, at);
             let (a_core, a_ref) = pair.act(&observation, &mut rng_core, &mut rng_ref);
             t.steps += 1;
+            let actions = (Some(a_core), Some(a_ref));
             if a_core != a_ref {
                 t.action_disagreements += 1;
-                t.diverge(
-                    DivergenceKind::Action,
-                    at,
-                    &query,
-                    (Some(a_core), Some(a_ref)),
-                    format!("core moves {a_core}, reference {a_ref}"),
-                );
+                let q_margin = top_two_margin(query.reference_values.iter().flatten().copied());
+                let near = match (q_margin, &step_tie) {
+                    (Some(m), _) if m < Q_TOLERANCE => {
+                        Some(format!("the two largest values differ by {m:.3e}"))
+                    }
+                    (_, Some(why)) => Some(format!("a prediction at this step: {why}")),
+                    _ => None,
+                };
+                if near.is_some() {
+                    t.action_near_ties += 1;
+                    step_tie = step_tie.or_else(|| near.clone());
+                }
+                let detail = format!("core moves {a_core}, reference {a_ref}");
+                t.diverge(DivergenceKind::Action, at, &query, actions, detail, near);
                 pair.follow(a_core);
             }
             t.resync(&rng_core, &mut rng_ref);
-            let step = env
-                .step(a_core)
-                .map_err(|e| CliError(format!("{e:?}")))?;
+            let step = env.step(a_core).map_err(|e| CliError(format!("{e:?}")))?;
+            if let Some(next) = pair.next_state_query(&step) {
+                let tie = t.absorb_query(&next, at);
+                step_tie = step_tie.or(tie);
+            }
             let learned = pair.learn(&step, &mut rng_core, &mut rng_ref);
             t.resync(&rng_core, &mut rng_ref);
-            if let Some(d) = learned.q_new_diff {
+            if let (Some(d), None) = (learned.q_new_diff, &step_tie) {
                 t.max_q_new_diff = t.max_q_new_diff.max(d);
             }
-            if let Some(detail) = learned.mismatch {
+            if let Some((detail, near)) = learned.mismatch {
                 t.learn_mismatches += 1;
-                t.diverge(
-                    DivergenceKind::Learn,
-                    at,
-                    &query,
-                    (Some(a_core), Some(a_ref)),
-                    detail,
-                );
+                let (n_core, n_ref) = pair.nodes();
+                let detail = format!("{detail}; nodes core {n_core}, reference {n_ref}");
+                if near.is_some() {
+                    t.learn_near_ties += 1;
+                    step_tie = step_tie.or_else(|| near.clone());
+                }
+                t.diverge(DivergenceKind::Learn, at, &query, actions, detail, near);
+            }
+            if step_tie.is_some() && !spec.strict {
+                pair.adopt_core_nodes();
+                t.node_resyncs += 1;
             }
             let (n_core, n_ref) = pair.nodes();
             let diff = n_core.abs_diff(n_ref);
             t.node_count_diff_max = t.node_count_diff_max.max(diff);
             if diff > 0 {
-                t.diverge(
-                    DivergenceKind::NodeCount,
-                    at,
-                    &query,
-                    (Some(a_core), Some(a_ref)),
-                    format!("core has {n_core} nodes, reference {n_ref}"),
-                );
+                let detail = format!("core has {n_core} nodes, reference {n_ref}");
+                t.diverge(DivergenceKind::NodeCount, at, &query, actions, detail, None);
             } else {
                 let (w, c) = pair.weight_diff();
                 t.max_weight_diff = t.max_weight_diff.max(w);
                 t.max_confidence_diff = t.max_confidence_diff.max(c);
+                if w > Q_TOLERANCE || c > CONFIDENCE_TOLERANCE {
+                    t.weight_mismatches += 1;
+                    let detail = format!(
+                        "largest template difference {w:.3e}, largest confidence difference {c:.3e}"
+                    );
+                    t.diverge(DivergenceKind::Weights, at, &query, actions, detail, None);
+                }
             }
             observation = step.observation;
             if step.outcome.is_some() {
@@ -550,7 +959,6 @@ fn run_with<const CAP: usize>(spec: &LockstepSpec) -> Result<Comparison, CliErro
         pair.end_trial();
     }
     let (core_nodes, reference_nodes) = pair.nodes();
-    let (field_seed, agent_seed) = run_seeds(spec.seed, 0);
     Ok(Comparison {
         config: serde_json::json!({
             "agent": spec.kind,
@@ -564,9 +972,13 @@ fn run_with<const CAP: usize>(spec: &LockstepSpec) -> Result<Comparison, CliErro
             "max_steps": spec.field.max_steps,
             "reward": format!("{:?}", spec.field.reward).to_lowercase(),
             "discount": params.td.discount,
+            "strict": spec.strict,
             "core_scalar": "f32",
             "reference_scalar": "f64",
             "choice_tolerance": CHOICE_TOLERANCE,
+            "match_tolerance": MATCH_TOLERANCE,
+            "confidence_tolerance": CONFIDENCE_TOLERANCE,
+            "q_tolerance": Q_TOLERANCE,
         }),
         steps: t.steps,
         action_agreement: if t.steps == 0 {
@@ -587,9 +999,15 @@ fn run_with<const CAP: usize>(spec: &LockstepSpec) -> Result<Comparison, CliErro
         winner_queries: t.winner_queries,
         winner_mismatches: t.winner_mismatches,
         near_ties: t.near_ties,
+        action_near_ties: t.action_near_ties,
         learn_mismatches: t.learn_mismatches,
+        learn_near_ties: t.learn_near_ties,
+        node_resyncs: t.node_resyncs,
+        weight_mismatches: t.weight_mismatches,
+        unexplained: t.unexplained,
         rng_resyncs: t.rng_resyncs,
         first_divergence: t.first,
+        first_unexplained: t.first_unexplained,
     })
 }
 
@@ -598,6 +1016,7 @@ fn run_with<const CAP: usize>(spec: &LockstepSpec) -> Result<Comparison, CliErro
 struct Tally {
     steps: u64,
     action_disagreements: u64,
+    action_near_ties: u64,
     max_q_diff: f64,
     max_q_new_diff: f64,
     max_choice_diff: f64,
@@ -609,43 +1028,57 @@ struct Tally {
     winner_mismatches: u64,
     near_ties: u64,
     learn_mismatches: u64,
+    learn_near_ties: u64,
+    node_resyncs: u64,
+    weight_mismatches: u64,
+    unexplained: u64,
     rng_resyncs: u64,
     first: Option<Divergence>,
+    first_unexplained: Option<Divergence>,
 }
 
 impl Tally {
-    fn absorb_query(&mut self, q: &Query, at: (u32, u32)) {
-        for (c, r) in q.core_values.iter().zip(&q.reference_values) {
-            if let (Some(c), Some(r)) = (c, r) {
-                self.max_q_diff = self.max_q_diff.max((c - r).abs());
-            }
-        }
+    /// Compares the winners and values of a query; returns the first near-tie winner mismatch.
+    fn absorb_query(&mut self, q: &Query, at: (u32, u32)) -> Option<String> {
+        let mut tie = None;
         for w in &q.winners {
             self.winner_queries += 1;
             if w.core == w.reference {
                 self.max_choice_diff = self
                     .max_choice_diff
                     .max((w.core_choice - w.reference_choice).abs());
+                for &a in &w.actions {
+                    if let (Some(c), Some(r)) = (q.core_values[a], q.reference_values[a]) {
+                        self.max_q_diff = self.max_q_diff.max((c - r).abs());
+                    }
+                }
                 continue;
             }
             self.winner_mismatches += 1;
-            let near = w.margin < CHOICE_TOLERANCE;
-            if near {
-                self.near_ties += 1;
-            }
-            let name = |n: Option<usize>| n.map_or_else(|| "uncommitted".to_string(), |j| j.to_string());
+            let name = |n: Option<usize>| {
+                n.map_or_else(|| "uncommitted".to_string(), |j| format!("node {j}"))
+            };
             let detail = format!(
-                "{}winner of {}: core node {} (T = {:.9}), reference node {} (T = {:.9}, margin {:.3e})",
-                if near { "near-tie: " } else { "" },
+                "winner of {}: core {} (T = {:.9}), reference {} (T = {:.9})",
                 w.label,
                 name(w.core),
                 w.core_choice,
                 name(w.reference),
                 w.reference_choice,
-                w.margin
             );
-            self.diverge(DivergenceKind::Winner, at, q, (None, None), detail);
+            let near = (w.margin < CHOICE_TOLERANCE).then(|| {
+                format!(
+                    "the reference's two largest choice values differ by {:.3e}",
+                    w.margin
+                )
+            });
+            if near.is_some() {
+                self.near_ties += 1;
+                tie = tie.or_else(|| near.clone());
+            }
+            self.diverge(DivergenceKind::Winner, at, q, (None, None), detail, near);
         }
+        tie
     }
 
     fn diverge(
@@ -655,11 +1088,16 @@ impl Tally {
         q: &Query,
         (core_action, reference_action): (Option<usize>, Option<usize>),
         detail: String,
+        near_tie: Option<String>,
     ) {
-        if self.first.is_some() {
+        let unexplained = near_tie.is_none();
+        if unexplained {
+            self.unexplained += 1;
+        }
+        if self.first.is_some() && (!unexplained || self.first_unexplained.is_some()) {
             return;
         }
-        self.first = Some(Divergence {
+        let d = Divergence {
             kind,
             trial,
             step,
@@ -674,7 +1112,14 @@ impl Tally {
                 .fold(f64::INFINITY, f64::min),
             value_margin: top_two_margin(q.reference_values.iter().flatten().copied()),
             detail,
-        });
+            near_tie,
+        };
+        if unexplained && self.first_unexplained.is_none() {
+            self.first_unexplained = Some(d.clone());
+        }
+        if self.first.is_none() {
+            self.first = Some(d);
+        }
     }
 
     fn resync(&mut self, core: &Pcg32, reference: &mut Pcg32) {
@@ -705,6 +1150,8 @@ fn top_two_margin(values: impl Iterator<Item = f64>) -> Option<f64> {
 /// One prediction's winners on both sides.
 struct WinnerPair {
     label: String,
+    /// The actions whose values this prediction determines.
+    actions: Vec<usize>,
     core: Option<usize>,
     reference: Option<usize>,
     core_choice: f64,
@@ -719,30 +1166,60 @@ struct Query {
     winners: Vec<WinnerPair>,
 }
 
-/// What a learning step compared.
+/// What a learning step compared: the Q_new difference and a mismatch (in words) with the
+/// near-tie that explains it.
 struct Learned {
     q_new_diff: Option<f64>,
-    mismatch: Option<String>,
+    mismatch: Option<(String, Option<String>)>,
 }
 
 /// A core agent and a reference agent of the same kind.
 trait Pair {
     /// Starts a trial; returns the ε difference before the reference takes the core's ε.
     fn begin_trial(&mut self, start_reward: f32) -> f64;
-    fn query(&self, observation: &Observation) -> Query;
-    fn act(&mut self, observation: &Observation, core: &mut Pcg32, reference: &mut Pcg32)
-    -> (usize, usize);
+    /// The value query of a state; `label` prefixes the names of its predictions.
+    fn query(&self, observation: &Observation, label: &str) -> Query;
+    /// The query the TD target's next-state value M makes at s' (before learning), if any.
+    fn next_state_query(&self, step: &Step) -> Option<Query>;
+    fn act(
+        &mut self,
+        observation: &Observation,
+        core: &mut Pcg32,
+        reference: &mut Pcg32,
+    ) -> (usize, usize);
     /// Makes the reference take `action` instead of its own choice.
     fn follow(&mut self, action: usize);
+    /// Learns the step on both sides; classifies a mismatch against the reference's network
+    /// before learning (kept as a shadow copy, updated incrementally).
     fn learn(&mut self, step: &Step, core: &mut Pcg32, reference: &mut Pcg32) -> Learned;
     fn end_trial(&mut self);
     fn nodes(&self) -> (usize, usize);
     /// (largest template difference, largest confidence difference) over the common nodes.
     fn weight_diff(&self) -> (f64, f64);
+    /// The reference's network takes the core's nodes (widened to `f64`).
+    fn adopt_core_nodes(&mut self);
 }
 
-fn widen(state: &[f32]) -> Vec<f64> {
-    state.iter().map(|&v| f64::from(v)).collect()
+/// Brings `shadow` (a copy of `net` before its last learning step) up to date: the node that
+/// learned is copied, the others only get their confidence and last-used step.
+fn sync_shadow(shadow: &mut RefNetwork, net: &RefNetwork, changed: Option<usize>) {
+    let dst = shadow.nodes_mut();
+    let src = net.nodes();
+    dst.truncate(src.len());
+    for (i, s) in src.iter().enumerate() {
+        match dst.get_mut(i) {
+            None => dst.push(s.clone()),
+            Some(d) if changed == Some(i) => d.clone_from(s),
+            Some(d) => {
+                d.confidence = s.confidence;
+                d.last_used = s.last_used;
+            }
+        }
+    }
+}
+
+fn widen(values: &[f32]) -> Vec<f64> {
+    values.iter().map(|&v| f64::from(v)).collect()
 }
 
 fn valid_set(observation: &Observation) -> ActionSet {
@@ -769,20 +1246,20 @@ fn choice_of(t: &[f64], winner: Option<usize>) -> f64 {
 
 fn outcome_text(o: &LearnOutcome) -> String {
     match *o {
-        LearnOutcome::Resonated { index } => format!("resonated {index}"),
+        LearnOutcome::Resonated { index } => format!("resonated with {index}"),
         LearnOutcome::Committed { index } => format!("committed {index}"),
         LearnOutcome::Evicted { index, .. } => format!("evicted {index}"),
-        LearnOutcome::Overwritten { index } => format!("overwritten {index}"),
+        LearnOutcome::Overwritten { index } => format!("overwrote {index}"),
         LearnOutcome::Dropped => "dropped".into(),
     }
 }
 
 fn ref_outcome_text(o: &RefLearnOutcome) -> String {
     match *o {
-        RefLearnOutcome::Resonated(j) => format!("resonated {j}"),
+        RefLearnOutcome::Resonated(j) => format!("resonated with {j}"),
         RefLearnOutcome::Committed(j) => format!("committed {j}"),
         RefLearnOutcome::Evicted { index, .. } => format!("evicted {index}"),
-        RefLearnOutcome::Overwritten(j) => format!("overwritten {j}"),
+        RefLearnOutcome::Overwritten(j) => format!("overwrote {j}"),
         RefLearnOutcome::Dropped => "dropped".into(),
     }
 }
@@ -794,11 +1271,10 @@ fn max_abs_diff(a: &[f32], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+type CoreNode = Category<f32, STATE_DIM, ACTIONS>;
+
 /// The template and confidence differences of index-aligned nodes.
-fn node_diffs<'a>(
-    core: &[falcon_core::Category<f32, STATE_DIM, ACTIONS>],
-    reference: impl Iterator<Item = &'a crate::reference::RefNode>,
-) -> (f64, f64) {
+fn node_diffs(core: &[CoreNode], reference: &[RefNode]) -> (f64, f64) {
     let mut w = 0.0f64;
     let mut c = 0.0f64;
     for (n, r) in core.iter().zip(reference) {
@@ -811,9 +1287,46 @@ fn node_diffs<'a>(
     (w, c)
 }
 
+/// The core's nodes as reference nodes.
+fn widen_nodes(core: &[CoreNode]) -> Vec<RefNode> {
+    core.iter()
+        .map(|n| RefNode {
+            state: widen(n.state_template()),
+            action: widen(n.action_template()),
+            reward: widen(n.reward_template()),
+            confidence: f64::from(n.confidence()),
+            last_used: u64::from(n.last_used()),
+        })
+        .collect()
+}
+
+/// Classifies a learning step: `None` when the outcomes agree, otherwise the mismatch in words
+/// and the near-tie that explains it.
+fn classify(
+    before: &RefNetwork,
+    x: [&[f64]; 3],
+    gamma: [f64; 3],
+    clock: u64,
+    core: &LearnOutcome,
+    reference: &RefLearnOutcome,
+) -> Option<(String, Option<String>)> {
+    let (co, ro) = (outcome_text(core), ref_outcome_text(reference));
+    (co != ro).then(|| {
+        let target = SearchEnd::of_core(core);
+        (
+            format!("learning: core {co}, reference {ro}"),
+            learning_near_tie(before, x, gamma, clock, target),
+        )
+    })
+}
+
 struct TdPair<const CAP: usize> {
     core: Box<TdFalcon<f32, STATE_DIM, ACTIONS, CAP>>,
     reference: RefTdAgent,
+    /// The reference network before the current learning step.
+    shadow: RefNetwork,
+    /// The state at the last `act`.
+    state: Vec<f64>,
 }
 
 impl<const CAP: usize> Pair for TdPair<CAP> {
@@ -824,7 +1337,7 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
         diff
     }
 
-    fn query(&self, observation: &Observation) -> Query {
+    fn query(&self, observation: &Observation, label: &str) -> Query {
         let valid = valid_set(observation);
         let net = self.core.network();
         let choices = net.predict_actions(&observation.state, valid, &net.contribution());
@@ -847,7 +1360,8 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
                 .predict(&state, &one_hot(a), &[1.0, 1.0], gamma);
             let core = choices[a].expect("valid on both sides");
             q.winners.push(WinnerPair {
-                label: format!("action {a}"),
+                label: format!("{label}action {a}"),
+                actions: vec![a],
                 core: winner_index(core.winner),
                 reference: winner,
                 core_choice: f64::from(core.value),
@@ -864,14 +1378,19 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
         core: &mut Pcg32,
         reference: &mut Pcg32,
     ) -> (usize, usize) {
+        let state = widen(&observation.state);
         let a = self
             .core
             .act(&observation.state, valid_set(observation), core)
             .expect("the minefield gives valid input");
-        let b = self
-            .reference
-            .act(&widen(&observation.state), observation.valid, reference);
+        let b = self.reference.act(&state, observation.valid, reference);
+        self.state = state;
         (a, b)
+    }
+
+    fn next_state_query(&self, step: &Step) -> Option<Query> {
+        matches!(step.outcome, None | Some(Outcome::Timeout))
+            .then(|| self.query(&step.observation, "next state, "))
     }
 
     fn follow(&mut self, action: usize) {
@@ -906,6 +1425,7 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
                 },
             ),
         };
+        let clock = self.reference.network().step_clock();
         let c = self
             .core
             .learn(step.reward, next, core)
@@ -913,15 +1433,23 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
         let r = self
             .reference
             .learn(f64::from(step.reward), ref_next, reference);
-        let (co, ro) = (outcome_text(&c.outcome), ref_outcome_text(&r.outcome));
+        let a = one_hot(c.action);
+        let reward = [r.q_new, 1.0 - r.q_new];
+        let gamma = self.reference.params().gamma;
+        let x = [self.state.as_slice(), &a, &reward];
+        let mismatch = classify(&self.shadow, x, gamma, clock, &c.outcome, &r.outcome).map(
+            |(detail, near)| {
+                let detail = format!(
+                    "{detail} (Q_new core {:.9}, reference {:.9})",
+                    c.q_new, r.q_new
+                );
+                (detail, near)
+            },
+        );
+        sync_shadow(&mut self.shadow, self.reference.network(), r.outcome.node());
         Learned {
             q_new_diff: Some((f64::from(c.q_new) - r.q_new).abs()),
-            mismatch: (co != ro).then(|| {
-                format!(
-                    "learning: core {co} (Q_new {:.9}), reference {ro} (Q_new {:.9})",
-                    c.q_new, r.q_new
-                )
-            }),
+            mismatch,
         }
     }
 
@@ -937,8 +1465,13 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
     fn weight_diff(&self) -> (f64, f64) {
         node_diffs(
             self.core.network().categories(),
-            self.reference.network().nodes().iter(),
+            self.reference.network().nodes(),
         )
+    }
+
+    fn adopt_core_nodes(&mut self) {
+        *self.reference.network_mut().nodes_mut() = widen_nodes(self.core.network().categories());
+        self.shadow = self.reference.network().clone();
     }
 }
 
@@ -946,6 +1479,10 @@ struct ReactivePair<const CAP: usize> {
     core: Box<RFalcon<f32, STATE_DIM, ACTIONS, CAP>>,
     reference: RefReactiveAgent,
     gamma: [f32; 3],
+    /// The reference network before the current learning step.
+    shadow: RefNetwork,
+    /// The state at the last `act`.
+    state: Vec<f64>,
 }
 
 impl<const CAP: usize> Pair for ReactivePair<CAP> {
@@ -957,7 +1494,7 @@ impl<const CAP: usize> Pair for ReactivePair<CAP> {
         0.0
     }
 
-    fn query(&self, observation: &Observation) -> Query {
+    fn query(&self, observation: &Observation, label: &str) -> Query {
         let net = self.core.network();
         let pattern = Pattern::<f32, STATE_DIM, ACTIONS>::new(
             &observation.state,
@@ -972,23 +1509,24 @@ impl<const CAP: usize> Pair for ReactivePair<CAP> {
             Winner::Uncommitted => [1.0; ACTIONS],
         };
         let state = widen(&observation.state);
-        let (winner, template) = self.reference.predict(&state);
-        let (_, t) = self.reference.network().predict(
+        let (winner, t) = self.reference.network().predict(
             &state,
             &[1.0; ACTIONS],
             &[1.0, 0.0],
             self.reference.params().rfalcon_gamma,
         );
-        let valid = |a: usize| observation.is_valid(a);
+        let template = self.reference.network().weights(winner)[1];
+        let valid: Vec<usize> = observation.valid_actions().collect();
         Query {
             core_values: (0..ACTIONS)
-                .map(|a| valid(a).then(|| f64::from(core_template[a])))
+                .map(|a| observation.is_valid(a).then(|| f64::from(core_template[a])))
                 .collect(),
             reference_values: (0..ACTIONS)
-                .map(|a| valid(a).then(|| template[a]))
+                .map(|a| observation.is_valid(a).then(|| template[a]))
                 .collect(),
             winners: vec![WinnerPair {
-                label: "the state".into(),
+                label: format!("{label}the state"),
+                actions: valid,
                 core: winner_index(choice.winner),
                 reference: winner,
                 core_choice: f64::from(choice.value),
@@ -1004,14 +1542,18 @@ impl<const CAP: usize> Pair for ReactivePair<CAP> {
         core: &mut Pcg32,
         reference: &mut Pcg32,
     ) -> (usize, usize) {
+        let state = widen(&observation.state);
         let a = self
             .core
             .act(&observation.state, valid_set(observation), core)
             .expect("the minefield gives valid input");
-        let b = self
-            .reference
-            .act(&widen(&observation.state), observation.valid, reference);
+        let b = self.reference.act(&state, observation.valid, reference);
+        self.state = state;
         (a, b)
+    }
+
+    fn next_state_query(&self, _step: &Step) -> Option<Query> {
+        None
     }
 
     fn follow(&mut self, action: usize) {
@@ -1019,6 +1561,7 @@ impl<const CAP: usize> Pair for ReactivePair<CAP> {
     }
 
     fn learn(&mut self, step: &Step, _core: &mut Pcg32, _reference: &mut Pcg32) -> Learned {
+        let clock = self.reference.network().step_clock();
         let c = self
             .core
             .learn(step.reward, step.terminated)
@@ -1031,17 +1574,33 @@ impl<const CAP: usize> Pair for ReactivePair<CAP> {
             Some(false) => Feedback::Penalty,
             None => Feedback::Skipped,
         };
-        let co = c.outcome.as_ref().map(outcome_text);
-        let ro = r.outcome.as_ref().map(ref_outcome_text);
-        let same = c.feedback == feedback && co == ro;
+        let mismatch = if c.feedback != feedback {
+            Some((
+                format!("feedback: core {:?}, reference {feedback:?}", c.feedback),
+                None,
+            ))
+        } else {
+            match (&c.outcome, &r.outcome) {
+                (Some(co), Some(ro)) => {
+                    let reward = f64::from(step.reward);
+                    let (a, rv) = if feedback == Feedback::Reward {
+                        (one_hot(c.action), [1.0, 0.0])
+                    } else {
+                        let a = one_hot(c.action).iter().map(|v| 1.0 - v).collect();
+                        (a, [reward, 1.0 - reward])
+                    };
+                    let gamma = self.reference.params().rfalcon_gamma;
+                    classify(&self.shadow, [&self.state, &a, &rv], gamma, clock, co, ro)
+                }
+                (None, None) => None,
+                (co, ro) => Some((format!("learning: core {co:?}, reference {ro:?}"), None)),
+            }
+        };
+        let changed = r.outcome.and_then(|o| o.node());
+        sync_shadow(&mut self.shadow, self.reference.network(), changed);
         Learned {
             q_new_diff: None,
-            mismatch: (!same).then(|| {
-                format!(
-                    "learning: core {:?} {:?}, reference {:?} {:?}",
-                    c.feedback, co, feedback, ro
-                )
-            }),
+            mismatch,
         }
     }
 
@@ -1056,7 +1615,12 @@ impl<const CAP: usize> Pair for ReactivePair<CAP> {
     fn weight_diff(&self) -> (f64, f64) {
         node_diffs(
             self.core.network().categories(),
-            self.reference.network().nodes().iter(),
+            self.reference.network().nodes(),
         )
+    }
+
+    fn adopt_core_nodes(&mut self) {
+        *self.reference.network_mut().nodes_mut() = widen_nodes(self.core.network().categories());
+        self.shadow = self.reference.network().clone();
     }
 }

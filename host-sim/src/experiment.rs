@@ -118,6 +118,15 @@ impl BlockAccumulator {
 
 /// Runs one run of the experiment.
 pub fn run_one(exp: &Experiment, run: u32) -> RunResult {
+    run_one_keeping(exp, run, false).0
+}
+
+/// What a run leaves besides its result: the snapshot of the trained learner after its last
+/// trial, when asked for (`Ok(None)` for learners without a snapshot format).
+pub type RunSnapshot = Option<Result<Option<Vec<u8>>, falcon_core::SnapshotError>>;
+
+/// Runs one run; with `keep`, also returns the snapshot of the learner after the last trial.
+pub fn run_one_keeping(exp: &Experiment, run: u32, keep: bool) -> (RunResult, RunSnapshot) {
     let start = Instant::now();
     let (field_seed, agent_seed) = run_seeds(exp.seed, run);
     let mut env = Minefield::new(exp.field, field_seed).expect("the field config was validated");
@@ -164,31 +173,44 @@ pub fn run_one(exp: &Experiment, run: u32) -> RunResult {
             blocks.push(std::mem::take(&mut acc).finish(first, trial, learner.stats()));
         }
     }
-    RunResult {
+    let snapshot = keep.then(|| learner.snapshot());
+    let result = RunResult {
         run,
         blocks,
         steps: total_steps,
         seconds: start.elapsed().as_secs_f64(),
-    }
+    };
+    (result, snapshot)
 }
 
 /// Runs every run in parallel; `progress` is called once per finished run.
 pub fn run_all(exp: &Experiment, progress: &(dyn Fn() + Sync)) -> Vec<RunResult> {
+    run_all_keeping(exp, progress, false).0
+}
+
+/// [`run_all`]; with `keep_first`, also returns the snapshot of run 1 (index 0) after its last
+/// trial.
+pub fn run_all_keeping(
+    exp: &Experiment,
+    progress: &(dyn Fn() + Sync),
+    keep_first: bool,
+) -> (Vec<RunResult>, RunSnapshot) {
     // Networks of the largest capacities are built on the worker's stack before they are boxed:
     // give the workers room. Fails harmlessly if the pool already exists.
     let _ = rayon::ThreadPoolBuilder::new()
         .stack_size(WORKER_STACK)
         .build_global();
-    let mut results: Vec<RunResult> = (0..exp.runs)
+    let mut outcomes: Vec<(RunResult, RunSnapshot)> = (0..exp.runs)
         .into_par_iter()
         .map(|run| {
-            let r = run_one(exp, run);
+            let r = run_one_keeping(exp, run, keep_first && run == 0);
             progress();
             r
         })
         .collect();
-    results.sort_by_key(|r| r.run);
-    results
+    outcomes.sort_by_key(|(r, _)| r.run);
+    let snapshot = outcomes.iter_mut().find_map(|(_, s)| s.take());
+    (outcomes.into_iter().map(|(r, _)| r).collect(), snapshot)
 }
 
 /// Mean, minimum and maximum over runs.

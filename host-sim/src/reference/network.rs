@@ -163,6 +163,13 @@ impl RefNetwork {
         &self.nodes
     }
 
+    /// The committed nodes, mutably (in index order; the uncommitted node stays implicit). For
+    /// lockstep comparisons that re-synchronize the reference with another implementation after a
+    /// documented near-tie; templates must stay in [0, 1] and the list within the capacity.
+    pub fn nodes_mut(&mut self) -> &mut Vec<RefNode> {
+        &mut self.nodes
+    }
+
     /// Committed node `j`.
     pub fn node(&self, j: usize) -> &RefNode {
         &self.nodes[j]

@@ -154,6 +154,20 @@ impl RefReactiveAgent {
         action
     }
 
+    /// Replaces the action chosen by the last [`act`](Self::act) with `action`. For lockstep
+    /// comparisons that keep a reference running on another implementation's action after a
+    /// disagreement; draws nothing.
+    ///
+    /// # Panics
+    /// If there was no `act` since the last `learn`, or `action` is not below `n_actions`.
+    pub fn override_action(&mut self, action: usize) {
+        assert!(action < self.n_actions, "action {action} out of range");
+        self.pending
+            .as_mut()
+            .expect("override_action needs a preceding act")
+            .action = action;
+    }
+
     /// Learns from the reward `reward` ∈ [0, 1] of the last move (spec §5, "Learning after each
     /// move"), sets r_prev ← r, and ends the step.
     ///

@@ -291,6 +291,28 @@ impl RefTdAgent {
         action
     }
 
+    /// Replaces the action chosen by the last [`act`](Self::act) with `action`, as if the policy
+    /// had picked it: the cached Q(s, a) and prediction winner are recomputed for it. For lockstep
+    /// comparisons that keep a reference running on another implementation's action after a
+    /// disagreement; draws nothing.
+    ///
+    /// # Panics
+    /// If there was no `act` since the last `learn`, or `action` is not below `n_actions`.
+    pub fn override_action(&mut self, action: usize) {
+        assert!(action < self.n_actions, "action {action} out of range");
+        let pending = self
+            .pending
+            .take()
+            .expect("override_action needs a preceding act");
+        let (q, winner) = self.q_value(&pending.state, action);
+        self.pending = Some(Pending {
+            action,
+            q,
+            winner,
+            ..pending
+        });
+    }
+
     /// Learns from the outcome of the last `act` (spec §6.6 steps 4-5), then ends the step.
     ///
     /// # Panics

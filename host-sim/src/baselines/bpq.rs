@@ -1,0 +1,405 @@
+//! BP-Q: Q-learning with a backpropagation network as the function approximator (TNN08 §VI-D,
+//! spec §7.6).
+//!
+//! | item | value | source |
+//! |---|---|---|
+//! | inputs | 18: 5 sonar readings (not complement coded), 8 one-hot relative bearing, 5 one-hot action | [S] |
+//! | hidden units | 36 | [S] (best of 24, 36, 48) |
+//! | output | 1 unit, Q(s, a) / (1 + γ) | [S] one output; the scale is ours (module `baselines`) |
+//! | units | symmetric sigmoid `2/(1 + e^(−z)) − 1` on hidden and output units | [S]; the form is the lab's |
+//! | biases | on hidden and output units | [R] the lab's BP layers carry a bias unit |
+//! | learning rate | 0.3 | [S] (best of 0.1–0.3; 0.25 in the first experiments) |
+//! | momentum | 0.5 | [S] |
+//! | initial weights | uniform in [−0.5, 0.5] | [S] |
+//! | training | one online gradient step per sense-act-learn step on ½(target − output)² | [S][R] |
+//! | target | the Q-learning rule `Q + α·(r + γ·max_{a' valid} Q(s', a') − Q)`, α = 0.5; `r + γ·M` in place of the bracketed value after a terminal step (M = 1 target, 0 mine) | [S] "standard Q-learning rule"; α is TD-FALCON's TD rate (Table II); [R] grounding |
+//! | discount γ | the config's: 0.9 delayed, 0.5 immediate | [R] the lab's BP-Q port uses the same pair |
+//! | policy | ε-greedy over the valid actions, ε 0.5 → −0.00001 per trial → floor 0.005 | [S][R] |
+//!
+//! Per step the network evaluates every valid action of the current state (to act) and of the
+//! next state (for the max), then trains on the executed pair. The state part of the hidden
+//! units' net input is computed once per state and the action adds one weight column, so a
+//! state's five Q values cost one 13 × 36 product plus 5 × 36 sigmoids.
+//!
+//! The initial weights are drawn on the first `act`: the hidden layer row by row (18 input
+//! weights, then the bias, per hidden unit), then the output layer (36 weights, then the bias).
+
+use falcon_core::policy::{EpsilonSchedule, select};
+use falcon_core::{Config, Exploration};
+use minefield::{ACTIONS, Observation, Step};
+use rand_pcg::Pcg32;
+
+use super::{Mlp, STATE_INPUTS, Successor, symmetric_sigmoid, valid_values};
+use crate::agents::{Learner, LearnerStats};
+
+/// Network inputs: state inputs, then the one-hot action.
+pub const INPUTS: usize = STATE_INPUTS + ACTIONS;
+
+/// The parameters of [`BpQ`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BpqParams {
+    /// Hidden units.
+    pub hidden: usize,
+    /// Learning rate η.
+    pub learning_rate: f64,
+    /// Momentum factor.
+    pub momentum: f64,
+    /// Initial weights are uniform in `[−init_range, init_range]`.
+    pub init_range: f64,
+    /// TD learning rate α of the Q-learning rule: the network is trained toward
+    /// `Q + α·(y − Q)`, `y` the one-step return.
+    pub td_rate: f64,
+    /// Discount γ.
+    pub discount: f64,
+    /// Next-state value after reaching the target.
+    pub success_value: f64,
+    /// Next-state value after a mine.
+    pub failure_value: f64,
+    /// Q = `value_scale` × network output.
+    pub value_scale: f64,
+    /// The exploration policy and its ε schedule.
+    pub exploration: Exploration,
+}
+
+impl BpqParams {
+    /// The ε schedule of BP-Q (spec §7.6): start 0.5, decay 0.00001 per trial, floor 0.005.
+    pub const EXPLORATION: Exploration = Exploration::EpsilonGreedy {
+        start: 0.5,
+        decay: 0.00001,
+        min: 0.005,
+    };
+
+    /// The paper's BP-Q with the discount and terminal values of `config`.
+    pub fn from_config(config: &Config) -> Self {
+        let td = &config.params().td;
+        let discount = f64::from(td.discount);
+        Self {
+            hidden: 36,
+            learning_rate: 0.3,
+            momentum: 0.5,
+            init_range: 0.5,
+            td_rate: f64::from(td.learning_rate),
+            discount,
+            success_value: f64::from(td.success_value),
+            failure_value: f64::from(td.failure_value),
+            value_scale: 1.0 + discount,
+            exploration: Self::EXPLORATION,
+        }
+    }
+
+    /// The size of the network.
+    pub fn model_size(&self) -> super::ModelSize {
+        let parameters = self.hidden * (INPUTS + 1) + self.hidden + 1;
+        super::ModelSize {
+            units: self.hidden,
+            unit: "hidden units",
+            parameters,
+            description: format!("{INPUTS}-{}-1 MLP, {parameters} weights", self.hidden),
+        }
+    }
+}
+
+/// The BP-Q learner.
+#[derive(Debug, Clone)]
+pub struct BpQ {
+    params: BpqParams,
+    net: Mlp,
+    initialized: bool,
+    epsilon: EpsilonSchedule,
+    /// Input of the last executed (state, action) pair.
+    last: Option<[f64; INPUTS]>,
+    hidden: Vec<f64>,
+    base: Vec<f64>,
+    out: [f64; 1],
+    updates: u64,
+}
+
+impl BpQ {
+    /// A learner with all weights 0; the first `act` draws them.
+    pub fn new(params: BpqParams) -> Self {
+        Self {
+            params,
+            net: Mlp::new(INPUTS, params.hidden, 1, true),
+            initialized: false,
+            epsilon: EpsilonSchedule::new(&params.exploration),
+            last: None,
+            hidden: vec![0.0; params.hidden],
+            base: vec![0.0; params.hidden],
+            out: [0.0],
+            updates: 0,
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &BpqParams {
+        &self.params
+    }
+
+    /// The network.
+    pub fn network(&self) -> &Mlp {
+        &self.net
+    }
+
+    /// The current ε.
+    pub fn epsilon(&self) -> f32 {
+        self.epsilon.value()
+    }
+
+    /// Gradient steps taken so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// The network input of `state` with action `action`.
+    pub fn input(state: &[f64; STATE_INPUTS], action: usize) -> [f64; INPUTS] {
+        let mut x = [0.0; INPUTS];
+        x[..STATE_INPUTS].copy_from_slice(state);
+        x[STATE_INPUTS + action] = 1.0;
+        x
+    }
+
+    /// Q(s, a) for every action (valid or not) of `observation` (all 0 before the first `act`).
+    pub fn q_values(&mut self, observation: &Observation) -> [f64; ACTIONS] {
+        let s = super::state_inputs(observation);
+        self.q_of_state(&s)
+    }
+
+    /// Q(s, ·): the state part of the hidden net inputs once, then one column per action.
+    fn q_of_state(&mut self, s: &[f64; STATE_INPUTS]) -> [f64; ACTIONS] {
+        let stride = INPUTS + 1;
+        let w1 = self.net.hidden_weights();
+        for (j, base) in self.base.iter_mut().enumerate() {
+            let row = &w1[j * stride..(j + 1) * stride];
+            let mut z = row[INPUTS];
+            for (w, x) in row[..STATE_INPUTS].iter().zip(s) {
+                z += w * x;
+            }
+            *base = z;
+        }
+        let w2 = self.net.output_weights();
+        let h = self.params.hidden;
+        let mut q = [0.0; ACTIONS];
+        for (a, qa) in q.iter_mut().enumerate() {
+            let mut z = w2[h];
+            for (j, base) in self.base.iter().enumerate() {
+                let hj = symmetric_sigmoid(base + w1[j * stride + STATE_INPUTS + a]);
+                z += w2[j] * hj;
+            }
+            *qa = self.params.value_scale * symmetric_sigmoid(z);
+        }
+        q
+    }
+
+    /// max over the valid actions of Q(s', a').
+    fn max_q(&mut self, observation: &Observation) -> f64 {
+        let s = super::state_inputs(observation);
+        let q = self.q_of_state(&s);
+        observation
+            .valid_actions()
+            .map(|a| q[a])
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+impl Learner for BpQ {
+    fn begin_trial(&mut self, _start_reward: f32) {}
+
+    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize {
+        if !self.initialized {
+            self.net.randomize(self.params.init_range, rng);
+            self.initialized = true;
+        }
+        let s = super::state_inputs(observation);
+        let q = self.q_of_state(&s);
+        let action = select(
+            &self.params.exploration,
+            self.epsilon.value(),
+            &valid_values(observation, &q),
+            rng,
+        )
+        .expect("the minefield always offers a valid action");
+        self.last = Some(Self::input(&s, action));
+        action
+    }
+
+    fn learn(&mut self, step: &Step, _rng: &mut Pcg32) {
+        let Some(x) = self.last.take() else {
+            return;
+        };
+        let p = self.params;
+        let next = match super::successor(step, p.success_value, p.failure_value) {
+            Successor::Grounded(m) => m,
+            Successor::Bootstrap(obs) => self.max_q(obs),
+        };
+        let ret = ((f64::from(step.reward) + p.discount * next) / p.value_scale).clamp(-1.0, 1.0);
+        self.net.forward(&x, &mut self.hidden, &mut self.out);
+        // Toward Q + α·(y − Q): the error is α·(Q − y) (in output units).
+        let d_out = [p.td_rate * (self.out[0] - ret)];
+        self.net.train(
+            &x,
+            &self.hidden,
+            &self.out,
+            &d_out,
+            p.learning_rate,
+            p.momentum,
+        );
+        self.updates += 1;
+    }
+
+    fn end_trial(&mut self) {
+        self.epsilon.decay();
+        self.last = None;
+    }
+
+    fn stats(&self) -> LearnerStats {
+        LearnerStats {
+            nodes: self.params.hidden,
+            ..LearnerStats::default()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::baselines::state_inputs;
+    use falcon_core::Params;
+    use minefield::{Config as FieldConfig, Minefield, RewardScheme};
+    use rand_core::SeedableRng;
+
+    fn params() -> BpqParams {
+        BpqParams::from_config(&Params::delayed_reward().check().unwrap())
+    }
+
+    #[test]
+    fn defaults_are_the_papers() {
+        let p = params();
+        assert_eq!(
+            (p.hidden, p.learning_rate, p.momentum, p.init_range),
+            (36, 0.3, 0.5, 0.5)
+        );
+        assert_eq!(p.discount, 0.9f32 as f64);
+        assert_eq!(p.exploration, BpqParams::EXPLORATION);
+        let size = p.model_size();
+        assert_eq!((size.units, size.parameters), (36, 36 * 19 + 37));
+        let imm = BpqParams::from_config(&Params::immediate_reward().check().unwrap());
+        assert_eq!(imm.discount, 0.5);
+        assert_eq!(imm.value_scale, 1.5);
+    }
+
+    /// The shared-state evaluation equals a plain forward pass of each (state, action) input.
+    #[test]
+    fn fast_q_values_equal_the_forward_pass() {
+        let mut rng = Pcg32::seed_from_u64(1);
+        let mut agent = BpQ::new(params());
+        let env = Minefield::new(FieldConfig::default(), 2).unwrap();
+        let obs = env.observation();
+        agent.act(&obs, &mut rng);
+        let q = agent.q_values(&obs);
+        let s = state_inputs(&obs);
+        for (a, qa) in q.iter().enumerate() {
+            let mut hidden = vec![0.0; 36];
+            let mut out = [0.0];
+            agent
+                .network()
+                .forward(&BpQ::input(&s, a), &mut hidden, &mut out);
+            assert!((qa - agent.params().value_scale * out[0]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn initial_weights_lie_in_range() {
+        let mut rng = Pcg32::seed_from_u64(1);
+        let mut agent = BpQ::new(params());
+        let env = Minefield::new(FieldConfig::default(), 2).unwrap();
+        agent.act(&env.observation(), &mut rng);
+        let net = agent.network();
+        let all: Vec<f64> = net
+            .hidden_weights()
+            .iter()
+            .chain(net.output_weights())
+            .copied()
+            .collect();
+        assert_eq!(all.len(), 36 * 19 + 37);
+        assert!(all.iter().all(|w| (-0.5..0.5).contains(w)));
+        assert!(all.iter().any(|w| *w < -0.4) && all.iter().any(|w| *w > 0.4));
+    }
+
+    /// Repeated terminal updates drive Q(s, a) to the grounded target, r + γ·M.
+    #[test]
+    fn learns_a_terminal_target() {
+        let mut rng = Pcg32::seed_from_u64(7);
+        let mut p = params();
+        p.exploration = Exploration::Greedy;
+        let mut agent = BpQ::new(p);
+        let env = Minefield::new(FieldConfig::default(), 3).unwrap();
+        let obs = env.observation();
+        let mut action = 0;
+        for _ in 0..300 {
+            action = agent.act(&obs, &mut rng);
+            let step = Step {
+                observation: obs,
+                reward: 0.0,
+                terminated: true,
+                truncated: false,
+                outcome: Some(minefield::Outcome::Mine),
+            };
+            agent.learn(&step, &mut rng);
+        }
+        let q = agent.q_values(&obs);
+        assert!(q[action].abs() < 0.05, "Q after mines: {q:?}");
+    }
+
+    fn run(seed: u64, trials: u32) -> (Vec<usize>, Vec<f64>) {
+        let field = FieldConfig {
+            reward: RewardScheme::Delayed,
+            ..FieldConfig::default()
+        };
+        let mut env = Minefield::new(field, seed).unwrap();
+        let mut rng = Pcg32::seed_from_u64(seed ^ 99);
+        let mut agent = BpQ::new(params());
+        let mut actions = Vec::new();
+        for t in 0..trials {
+            let mut obs = if t == 0 {
+                env.observation()
+            } else {
+                env.reset(None)
+            };
+            agent.begin_trial(env.current_reward());
+            loop {
+                let a = agent.act(&obs, &mut rng);
+                actions.push(a);
+                let step = env.step(a).unwrap();
+                agent.learn(&step, &mut rng);
+                obs = step.observation;
+                if step.outcome.is_some() {
+                    break;
+                }
+            }
+            agent.end_trial();
+        }
+        let w = agent.network().hidden_weights().to_vec();
+        (actions, w)
+    }
+
+    #[test]
+    fn deterministic_for_a_seed() {
+        let a = run(5, 30);
+        let b = run(5, 30);
+        assert_eq!(a, b);
+        let c = run(6, 30);
+        assert_ne!(a.1, c.1);
+    }
+
+    #[test]
+    fn epsilon_decays_per_trial_to_the_floor() {
+        let mut agent = BpQ::new(params());
+        assert_eq!(agent.epsilon(), 0.5);
+        agent.end_trial();
+        assert!((agent.epsilon() - 0.49999).abs() < 1e-6);
+        for _ in 0..60_000 {
+            agent.end_trial();
+        }
+        assert_eq!(agent.epsilon(), 0.005);
+    }
+}

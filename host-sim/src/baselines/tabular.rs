@@ -1,0 +1,357 @@
+//! Tabular Q-learning over a discretized state: the table-lookup learner of TNN08 §VII-A, whose
+//! size is exponential in the number of sensory inputs.
+//!
+//! **State.** Each sonar reading `s = 1/d` (d the distance in cells to the nearest mine or the
+//! edge along the ray) is quantized to `min(d, L)`, i.e. `L` levels "1, 2, …, L − 1, ≥ L"; with
+//! the 8 relative bearings that gives `L^5 · 8` states, times 5 actions for the table. The
+//! default `L = 3` keeps exactly the distinctions that matter one and two moves ahead: `d = 1`
+//! means the move in that direction lands on a mine (off-grid moves are invalid anyway), `d = 2`
+//! that the cell after it does. `L = 3` gives 1944 states and 9720 entries. Index:
+//! `((((q_1·L + q_2)·L + q_3)·L + q_4)·L + q_5)·8 + b_rel`, `q_k = min(d_k, L) − 1`, times 5 plus
+//! the action.
+//!
+//! | item | value | source |
+//! |---|---|---|
+//! | levels `L` | 3 | ours (see above; 2 and 4 measured in the issue 10 report) |
+//! | learning rate α | 0.5 | the TD learning rate of TD-FALCON (Table II) |
+//! | discount γ | the config's: 0.9 delayed, 0.5 immediate | spec §2 |
+//! | initial Q | the config's `initial_q`, 0.5 | Table II's Q of an uncommitted node |
+//! | update | `Q(s,a) += α·(r + γ·max_{a' valid} Q(s',a') − Q(s,a))`; `r + γ·M` after a terminal step | Watkins; M as for TD-FALCON |
+//! | policy | the config's: ε-greedy 0.5 → −0.0005 per trial → 0.005 | the FALCON agents' schedule |
+//!
+//! The learner draws random numbers only for its decisions. `LearnerStats::nodes` reports the
+//! number of table entries updated at least once.
+
+use falcon_core::policy::{EpsilonSchedule, select};
+use falcon_core::{Config, Exploration};
+use minefield::{ACTIONS, BEARINGS, Observation, SONARS, Step};
+use rand_pcg::Pcg32;
+
+use super::{Successor, valid_values};
+use crate::agents::{Learner, LearnerStats};
+
+/// The parameters of [`TabularQ`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TabularParams {
+    /// Sonar levels `L` (at least 1).
+    pub levels: u32,
+    /// Learning rate α.
+    pub learning_rate: f64,
+    /// Discount γ.
+    pub discount: f64,
+    /// Initial Q of every entry.
+    pub initial_q: f64,
+    /// Next-state value after reaching the target.
+    pub success_value: f64,
+    /// Next-state value after a mine.
+    pub failure_value: f64,
+    /// The exploration policy and its ε schedule.
+    pub exploration: Exploration,
+}
+
+impl TabularParams {
+    /// The defaults (module docs) with the discount, initial Q, terminal values and exploration
+    /// of `config`.
+    pub fn from_config(config: &Config) -> Self {
+        let p = config.params();
+        Self {
+            levels: 3,
+            learning_rate: 0.5,
+            discount: f64::from(p.td.discount),
+            initial_q: f64::from(p.td.initial_q),
+            success_value: f64::from(p.td.success_value),
+            failure_value: f64::from(p.td.failure_value),
+            exploration: p.exploration,
+        }
+    }
+
+    /// Number of discretized states, `L^5 · 8`.
+    pub fn states(&self) -> usize {
+        (self.levels.max(1) as usize).pow(SONARS as u32) * BEARINGS
+    }
+
+    /// Number of table entries.
+    pub fn entries(&self) -> usize {
+        self.states() * ACTIONS
+    }
+
+    /// The size of the table.
+    pub fn model_size(&self) -> super::ModelSize {
+        let entries = self.entries();
+        super::ModelSize {
+            units: entries,
+            unit: "table entries",
+            parameters: entries,
+            description: format!(
+                "{} states x {ACTIONS} actions ({} sonar levels), {entries} entries",
+                self.states(),
+                self.levels
+            ),
+        }
+    }
+}
+
+/// The sonar level of a reading `s = 1/d`: `min(d, levels) − 1` (a reading of 0, "nothing in
+/// range", counts as far).
+pub fn sonar_level(s: f32, levels: u32) -> usize {
+    let levels = levels.max(1);
+    if s <= 0.0 {
+        return levels as usize - 1;
+    }
+    let d = (1.0 / f64::from(s)).round().max(1.0);
+    (d.min(f64::from(levels)) as usize) - 1
+}
+
+/// The discretized state of `observation` with `levels` sonar levels.
+pub fn state_index(observation: &Observation, levels: u32) -> usize {
+    let l = levels.max(1) as usize;
+    let mut index = 0;
+    for &s in &observation.state[..SONARS] {
+        index = index * l + sonar_level(s, levels);
+    }
+    let bearing = observation
+        .relative_bearing()
+        .expect("the state carries a one-hot bearing") as usize;
+    index * BEARINGS + bearing
+}
+
+/// The tabular Q-learner.
+#[derive(Debug, Clone)]
+pub struct TabularQ {
+    params: TabularParams,
+    q: Vec<f64>,
+    visited: Vec<bool>,
+    visited_count: usize,
+    epsilon: EpsilonSchedule,
+    /// Table row of the last executed (state, action).
+    last: Option<usize>,
+}
+
+impl TabularQ {
+    /// A table with every entry at the initial Q.
+    pub fn new(params: TabularParams) -> Self {
+        let entries = params.entries();
+        Self {
+            params,
+            q: vec![params.initial_q; entries],
+            visited: vec![false; entries],
+            visited_count: 0,
+            epsilon: EpsilonSchedule::new(&params.exploration),
+            last: None,
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &TabularParams {
+        &self.params
+    }
+
+    /// Q(s, ·) of `observation`.
+    pub fn q_values(&self, observation: &Observation) -> [f64; ACTIONS] {
+        let row = state_index(observation, self.params.levels) * ACTIONS;
+        let mut q = [0.0; ACTIONS];
+        q.copy_from_slice(&self.q[row..row + ACTIONS]);
+        q
+    }
+
+    /// Entries updated at least once.
+    pub fn visited(&self) -> usize {
+        self.visited_count
+    }
+
+    /// The current ε.
+    pub fn epsilon(&self) -> f32 {
+        self.epsilon.value()
+    }
+}
+
+impl Learner for TabularQ {
+    fn begin_trial(&mut self, _start_reward: f32) {}
+
+    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize {
+        let q = self.q_values(observation);
+        let a = select(
+            &self.params.exploration,
+            self.epsilon.value(),
+            &valid_values(observation, &q),
+            rng,
+        )
+        .expect("the minefield always offers a valid action");
+        self.last = Some(state_index(observation, self.params.levels) * ACTIONS + a);
+        a
+    }
+
+    fn learn(&mut self, step: &Step, _rng: &mut Pcg32) {
+        let Some(entry) = self.last.take() else {
+            return;
+        };
+        let p = self.params;
+        let next = match super::successor(step, p.success_value, p.failure_value) {
+            Successor::Grounded(m) => m,
+            Successor::Bootstrap(obs) => {
+                let q = self.q_values(obs);
+                obs.valid_actions()
+                    .map(|a| q[a])
+                    .fold(f64::NEG_INFINITY, f64::max)
+            }
+        };
+        let target = f64::from(step.reward) + p.discount * next;
+        self.q[entry] += p.learning_rate * (target - self.q[entry]);
+        if !self.visited[entry] {
+            self.visited[entry] = true;
+            self.visited_count += 1;
+        }
+    }
+
+    fn end_trial(&mut self) {
+        self.epsilon.decay();
+        self.last = None;
+    }
+
+    fn stats(&self) -> LearnerStats {
+        LearnerStats {
+            nodes: self.visited_count,
+            ..LearnerStats::default()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use falcon_core::Params;
+    use minefield::{Config as FieldConfig, Minefield, Outcome};
+    use rand_core::SeedableRng;
+
+    fn obs_with(sonar: [f32; 5], bearing: usize) -> Observation {
+        let mut state = [0.0; 18];
+        for k in 0..5 {
+            state[k] = sonar[k];
+            state[5 + k] = 1.0 - sonar[k];
+        }
+        state[10 + bearing] = 1.0;
+        Observation {
+            state,
+            valid: 0b11111,
+        }
+    }
+
+    #[test]
+    fn sonar_levels_quantize_the_distance() {
+        let l = |d: f32| sonar_level(1.0 / d, 3);
+        assert_eq!([l(1.0), l(2.0), l(3.0), l(4.0), l(16.0)], [0, 1, 2, 2, 2]);
+        assert_eq!(sonar_level(0.0, 3), 2);
+        assert_eq!(sonar_level(1.0 / 3.0, 4), 2);
+        assert_eq!(sonar_level(0.25, 4), 3);
+        assert_eq!(sonar_level(0.5, 1), 0);
+    }
+
+    /// The index is a bijection onto 0..L^5·8, with the documented digit order.
+    #[test]
+    fn state_index_is_a_bijection_in_the_documented_order() {
+        let d = [1.0, 2.0, 3.0];
+        let mut seen = vec![false; 3usize.pow(5) * 8];
+        for code in 0..3usize.pow(5) {
+            let mut digits = [0usize; 5];
+            let mut c = code;
+            for k in (0..5).rev() {
+                digits[k] = c % 3;
+                c /= 3;
+            }
+            let sonar = digits.map(|q| 1.0 / d[q]);
+            for b in 0..8 {
+                let i = state_index(&obs_with(sonar, b), 3);
+                assert_eq!(i, code * 8 + b);
+                assert!(!seen[i]);
+                seen[i] = true;
+            }
+        }
+        assert!(seen.iter().all(|&s| s));
+        // Left sonar is the most significant digit.
+        assert_eq!(
+            state_index(&obs_with([0.5, 1.0, 1.0, 1.0, 1.0], 0), 3),
+            81 * 8
+        );
+    }
+
+    #[test]
+    fn sizes() {
+        let p = TabularParams::from_config(&Params::delayed_reward().check().unwrap());
+        assert_eq!((p.levels, p.states(), p.entries()), (3, 1944, 9720));
+        assert_eq!(p.model_size().units, 9720);
+        assert_eq!(
+            p.exploration,
+            Exploration::EpsilonGreedy {
+                start: 0.5,
+                decay: 0.0005,
+                min: 0.005
+            }
+        );
+    }
+
+    /// One Q-learning update with the documented target.
+    #[test]
+    fn one_update_follows_the_rule() {
+        let mut p = TabularParams::from_config(&Params::delayed_reward().check().unwrap());
+        p.exploration = Exploration::Greedy;
+        let mut agent = TabularQ::new(p);
+        let mut rng = Pcg32::seed_from_u64(1);
+        let s = obs_with([1.0, 0.5, 0.25, 0.5, 1.0], 2);
+        let s2 = obs_with([0.5, 0.5, 0.5, 0.5, 0.5], 3);
+        let a = agent.act(&s, &mut rng);
+        let step = Step {
+            observation: s2,
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+            outcome: None,
+        };
+        agent.learn(&step, &mut rng);
+        // 0.5 + 0.5·(0 + 0.9·0.5 − 0.5)
+        assert!((agent.q_values(&s)[a] - 0.475).abs() < 1e-6);
+        let a = agent.act(&s2, &mut rng);
+        let step = Step {
+            observation: s2,
+            reward: 1.0,
+            terminated: true,
+            truncated: false,
+            outcome: Some(Outcome::Target),
+        };
+        agent.learn(&step, &mut rng);
+        // 0.5 + 0.5·(1 + 0.9·1 − 0.5)
+        assert!((agent.q_values(&s2)[a] - 1.2).abs() < 1e-6);
+        assert_eq!(agent.visited(), 2);
+    }
+
+    #[test]
+    fn deterministic_for_a_seed() {
+        let run = |seed: u64| {
+            let p = TabularParams::from_config(&Params::delayed_reward().check().unwrap());
+            let mut agent = TabularQ::new(p);
+            let mut env = Minefield::new(FieldConfig::default(), seed).unwrap();
+            let mut rng = Pcg32::seed_from_u64(seed + 1);
+            let mut actions = Vec::new();
+            for t in 0..50 {
+                let mut obs = if t == 0 {
+                    env.observation()
+                } else {
+                    env.reset(None)
+                };
+                loop {
+                    let a = agent.act(&obs, &mut rng);
+                    actions.push(a);
+                    let step = env.step(a).unwrap();
+                    agent.learn(&step, &mut rng);
+                    obs = step.observation;
+                    if step.outcome.is_some() {
+                        break;
+                    }
+                }
+                agent.end_trial();
+            }
+            (actions, agent.q.clone())
+        };
+        assert_eq!(run(2), run(2));
+        assert_ne!(run(2).0, run(3).0);
+    }
+}

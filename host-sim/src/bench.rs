@@ -1,0 +1,291 @@
+//! The `bench` command: the core's sense-act-learn step against the reference implementation's
+//! and against a roofline, on networks grown by real minefield learning.
+//!
+//! 1. A BQ-FALCON agent (f32, delayed reward) learns the minefield until it has `--nodes`
+//!    committed nodes.
+//! 2. **Core**: copies of that agent go on learning for `--steps` steps in all (a fresh copy
+//!    every [`BATCH`] steps, so the network stays at about N nodes); the time per step is measured
+//!    around the batches, copies excluded.
+//! 3. **Reference**: the same network is copied into the `f64` reference implementation
+//!    ([`crate::reference`]), which goes on the same way.
+//! 4. **Roofline**: one streaming pass that reads every template weight of the N nodes once and
+//!    takes the fuzzy AND (minimum) with an input and sums it, per node: the least work any
+//!    implementation that reads each weight once per step can do.
+//!
+//! Every timed step includes one step of the minefield (measured separately too, and small).
+//! The ratios are measured in the same process, one after the other.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use falcon_core::{ActionSet, Next, Params, Scalar, TdFalcon};
+use minefield::{Config as FieldConfig, Minefield, Observation, Outcome, Step};
+use rand_core::SeedableRng;
+use rand_pcg::Pcg32;
+use serde_json::json;
+
+use crate::cli::CliError;
+use crate::reference::{RefNext, RefNode, RefParams, RefTdAgent, RefTdRule};
+use crate::report::write_atomic;
+
+/// Steps between fresh copies of the grown agent.
+pub const BATCH: usize = 500;
+
+/// The largest network the command grows.
+pub const MAX_NODES: usize = 2048;
+
+/// The benchmarked agent: BQ-FALCON of the minefield's shape with room for [`MAX_NODES`].
+pub type Core<S = f32> = TdFalcon<S, 18, 5, MAX_NODES>;
+
+/// Options of `bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// Committed nodes of the benchmarked network (at most 2048).
+    #[arg(long, default_value_t = 256)]
+    pub nodes: usize,
+    /// Timed steps of the core (the reference gets a tenth, at least one batch).
+    #[arg(long, default_value_t = 20_000)]
+    pub steps: usize,
+    /// Seed of the growing run.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write the results as JSON.
+    #[arg(long)]
+    pub json: Option<std::path::PathBuf>,
+}
+
+/// What was measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BenchResult {
+    /// Committed nodes when timing started.
+    pub nodes: usize,
+    /// Core step, ns.
+    pub core_ns_per_step: f64,
+    /// Reference step, ns.
+    pub reference_ns_per_step: f64,
+    /// Roofline pass, ns.
+    pub roofline_ns_per_step: f64,
+    /// Minefield step alone, ns (included in the two step times).
+    pub env_ns_per_step: f64,
+}
+
+/// One minefield interaction loop: the environment, its observation and the agent's RNG.
+#[derive(Debug, Clone)]
+pub struct World {
+    env: Minefield,
+    obs: Observation,
+    rng: Pcg32,
+}
+
+impl World {
+    /// A world seeded by `seed`.
+    pub fn new(seed: u64) -> Self {
+        let env = Minefield::new(FieldConfig::default(), seed).expect("the default field is valid");
+        let obs = env.observation();
+        Self { env, obs, rng: Pcg32::seed_from_u64(seed ^ 0xBE7C) }
+    }
+
+    /// Steps the environment with `action`; starts a new trial after a terminal step.
+    fn step(&mut self, action: usize) -> (Step, bool) {
+        let step = self.env.step(action).expect("agents choose valid actions");
+        let done = step.outcome.is_some();
+        self.obs = if done { self.env.reset(None) } else { step.observation };
+        (step, done)
+    }
+
+    /// The current observation's state.
+    pub fn state(&self) -> &[f32; 18] {
+        &self.obs.state
+    }
+
+    /// The actions valid now.
+    pub fn valid(&self) -> ActionSet {
+        valid(&self.obs)
+    }
+}
+
+fn valid(obs: &Observation) -> ActionSet {
+    ActionSet::from_mask(u32::from(obs.valid))
+}
+
+fn next_of(step: &Step) -> Next<'_> {
+    let o = &step.observation;
+    match step.outcome {
+        Some(Outcome::Target) => Next::Success,
+        Some(Outcome::Mine) => Next::Failure,
+        Some(Outcome::Timeout) => Next::Truncated { state: &o.state, valid: valid(o) },
+        None => Next::Continue { state: &o.state, valid: valid(o) },
+    }
+}
+
+/// One sense-act-learn step of the core agent in `world`.
+pub fn core_step<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World) {
+    let a = agent.act(&world.obs.state, valid(&world.obs), &mut world.rng).expect("valid input");
+    let (step, done) = world.step(a);
+    agent.learn(step.reward, next_of(&step), &mut world.rng).expect("valid input");
+    if done {
+        agent.end_trial();
+    }
+}
+
+fn to_f64(state: &[f32; 18]) -> [f64; 18] {
+    state.map(f64::from)
+}
+
+fn reference_step(agent: &mut RefTdAgent, world: &mut World) {
+    let a = agent.act(&to_f64(&world.obs.state), world.obs.valid, &mut world.rng);
+    let (step, done) = world.step(a);
+    let o = &step.observation;
+    let s = to_f64(&o.state);
+    let next = match step.outcome {
+        Some(Outcome::Target) => RefNext::Success,
+        Some(Outcome::Mine) => RefNext::Failure,
+        Some(Outcome::Timeout) => RefNext::Truncated { state: &s, valid: o.valid },
+        None => RefNext::Continue { state: &s, valid: o.valid },
+    };
+    agent.learn(f64::from(step.reward), next, &mut world.rng);
+    if done {
+        agent.end_trial();
+    }
+}
+
+/// Grows a BQ-FALCON network to `nodes` committed nodes by learning the minefield.
+pub fn grow<S: Scalar>(nodes: usize, seed: u64) -> (Box<Core<S>>, World) {
+    let config = Params::delayed_reward().check().expect("the preset is valid");
+    let mut agent = Box::new(Core::<S>::new(&config));
+    let mut world = World::new(seed);
+    while agent.network().len() < nodes {
+        core_step(&mut agent, &mut world);
+    }
+    (agent, world)
+}
+
+/// The grown network as a reference agent.
+fn reference_copy(agent: &Core) -> RefTdAgent {
+    let mut params = RefParams::delayed().with_rule(RefTdRule::BQ);
+    params.capacity = MAX_NODES;
+    let mut r = RefTdAgent::new(params, 18, 5);
+    r.set_epsilon(f64::from(agent.epsilon()));
+    *r.network_mut().nodes_mut() = agent
+        .network()
+        .categories()
+        .iter()
+        .map(|n| RefNode {
+            state: n.state_template().iter().map(|&v| f64::from(v)).collect(),
+            action: n.action_template().iter().map(|&v| f64::from(v)).collect(),
+            reward: n.reward_template().iter().map(|&v| f64::from(v)).collect(),
+            confidence: f64::from(n.confidence()),
+            last_used: u64::from(n.last_used()),
+        })
+        .collect();
+    r
+}
+
+/// Nanoseconds per step of `step` over `steps` steps, restarting from `fresh()` every batch.
+fn time_steps<A>(
+    steps: usize,
+    mut fresh: impl FnMut() -> (A, World),
+    mut step: impl FnMut(&mut A, &mut World),
+) -> f64 {
+    let mut elapsed = 0.0;
+    let mut done = 0;
+    while done < steps {
+        let (mut agent, mut world) = fresh();
+        let n = BATCH.min(steps - done);
+        let start = Instant::now();
+        for _ in 0..n {
+            step(&mut agent, &mut world);
+        }
+        elapsed += start.elapsed().as_secs_f64();
+        black_box(&agent);
+        done += n;
+    }
+    elapsed * 1e9 / steps as f64
+}
+
+/// The roofline kernel: per node, Σ_i min(x_i, w_i) over all its template weights, with the
+/// core's own fastest min-and-sum kernel (four interleaved lanes).
+fn roofline(weights: &[f32], x: &[f32], out: &mut [f32]) {
+    for (node, o) in weights.chunks_exact(x.len()).zip(out.iter_mut()) {
+        *o = <f32 as falcon_core::Scalar>::overlap(x, node);
+    }
+}
+
+fn roofline_ns(agent: &Core, world: &World) -> f64 {
+    let nodes = agent.network().categories();
+    let weights: Vec<f32> = nodes
+        .iter()
+        .flat_map(|n| {
+            n.state_template().iter().chain(n.action_template()).chain(n.reward_template()).copied()
+        })
+        .collect();
+    let mut x = world.obs.state.to_vec();
+    x.extend([1.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5]);
+    let mut out = vec![0.0; nodes.len()];
+    let passes = (20_000_000 / weights.len().max(1)).max(100);
+    let start = Instant::now();
+    for _ in 0..passes {
+        roofline(black_box(&weights), black_box(&x), &mut out);
+        black_box(&out);
+    }
+    start.elapsed().as_secs_f64() * 1e9 / passes as f64
+}
+
+fn env_ns(seed: u64) -> f64 {
+    let mut world = World::new(seed);
+    let steps = 200_000;
+    let start = Instant::now();
+    for _ in 0..steps {
+        let a = world.obs.valid.trailing_zeros() as usize;
+        black_box(world.step(a));
+    }
+    start.elapsed().as_secs_f64() * 1e9 / steps as f64
+}
+
+/// Runs the benchmark.
+pub fn measure(args: &BenchArgs) -> Result<BenchResult, CliError> {
+    if args.nodes == 0 || args.nodes > MAX_NODES {
+        return Err(CliError(format!("--nodes must be in 1..={MAX_NODES}")));
+    }
+    let (agent, world) = grow::<f32>(args.nodes, args.seed);
+    let steps = args.steps.max(BATCH);
+    let core = time_steps(steps, || (agent.clone(), world.clone()), core_step);
+    let reference = time_steps(
+        (steps / 10).max(BATCH),
+        || (reference_copy(&agent), world.clone()),
+        reference_step,
+    );
+    Ok(BenchResult {
+        nodes: agent.network().len(),
+        core_ns_per_step: core,
+        reference_ns_per_step: reference,
+        roofline_ns_per_step: roofline_ns(&agent, &world),
+        env_ns_per_step: env_ns(args.seed),
+    })
+}
+
+
+/// The `bench` command.
+pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
+    let r = measure(args)?;
+    let speedup = r.reference_ns_per_step / r.core_ns_per_step;
+    let ratio = r.core_ns_per_step / r.roofline_ns_per_step;
+    println!("network of {} committed nodes (BQ-FALCON, f32, grown on the minefield)", r.nodes);
+    println!("  core step        {:>10.0} ns", r.core_ns_per_step);
+    println!("  reference step   {:>10.0} ns   (core is {speedup:.1}x faster)", r.reference_ns_per_step);
+    println!("  roofline pass    {:>10.0} ns   (core step = {ratio:.2} roofline passes)", r.roofline_ns_per_step);
+    println!("  minefield step   {:>10.0} ns   (included in both step times)", r.env_ns_per_step);
+    if let Some(path) = &args.json {
+        let doc = json!({
+            "nodes": r.nodes,
+            "core_ns_per_step": r.core_ns_per_step,
+            "reference_ns_per_step": r.reference_ns_per_step,
+            "roofline_ns_per_step": r.roofline_ns_per_step,
+            "env_ns_per_step": r.env_ns_per_step,
+            "speedup_vs_reference": speedup,
+            "ratio_to_roofline": ratio,
+        });
+        write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    }
+    Ok(())
+}

@@ -1,0 +1,184 @@
+//! Snapshots end to end, through the host simulator's library (what `run --save`, `eval` and
+//! `inspect` call): train, save atomically, load by what the file records, evaluate greedily,
+//! describe; and corrupted files are refused with an error, never a panic.
+
+use std::path::PathBuf;
+
+use falcon_core::SnapshotError;
+use falcon_core::snapshot;
+use host_sim::agents::{AgentKind, ScalarKind};
+use host_sim::cli::{self, OptionArgs, ProtocolArgs, Reward};
+use host_sim::persist;
+use minefield::{Config as FieldConfig, RewardScheme};
+use proptest::prelude::*;
+
+fn protocol(scalar: ScalarKind, capacity: usize, trials: u32) -> ProtocolArgs {
+    ProtocolArgs {
+        trials,
+        runs: 1,
+        seed: 3,
+        block: 100,
+        scalar,
+        capacity,
+        size: 16,
+        mines: 10,
+        max_steps: 30,
+        quiet: true,
+    }
+}
+
+fn options() -> OptionArgs {
+    OptionArgs {
+        discount: None,
+        readout: None,
+        success_value: None,
+        independent_sarsa: false,
+        overwrite: false,
+        terminal_only: false,
+    }
+}
+
+/// The snapshot of run 1 of a short BQ-FALCON experiment.
+fn trained(scalar: ScalarKind, capacity: usize, trials: u32) -> Vec<u8> {
+    let exp = cli::experiment(
+        AgentKind::Bq,
+        Reward::Delayed,
+        &protocol(scalar, capacity, trials),
+        &options(),
+    )
+    .unwrap();
+    let (_, snapshot) = host_sim::experiment::run_one_keeping(&exp, 0, true);
+    snapshot.unwrap().unwrap().unwrap()
+}
+
+fn field() -> FieldConfig {
+    FieldConfig {
+        size: 16,
+        mines: 10,
+        max_steps: 30,
+        reward: RewardScheme::Delayed,
+    }
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("falcon-snapshots-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn train_save_load_evaluate_inspect() {
+    for (scalar, kind) in [
+        (ScalarKind::F32, snapshot::ScalarKind::F32),
+        (ScalarKind::Fixed, snapshot::ScalarKind::I16F16),
+    ] {
+        let bytes = trained(scalar, 64, 400);
+        let dir = temp_dir("e2e");
+        let path = dir.join("net.bin");
+        let info = persist::save_file(&path, &bytes).unwrap();
+        assert_eq!((info.scalar, info.capacity), (kind, 64));
+        let read = persist::read_file(&path).unwrap();
+        assert_eq!(read, bytes);
+        let (info, mut agent) = persist::load_agent(&read).unwrap();
+        assert_eq!(persist::agent_name(&info), "BQ-FALCON");
+        assert_eq!(agent.nodes().len(), info.nodes);
+        let a = persist::evaluate(agent.as_mut(), field(), 100, 9).unwrap();
+        let b = persist::evaluate(agent.as_mut(), field(), 100, 9).unwrap();
+        assert_eq!(
+            a, b,
+            "greedy evaluation is deterministic and learns nothing"
+        );
+        assert!(a.success > 0.2, "{a:?}");
+        assert!((a.success + a.hit_mine + a.timeout - 1.0).abs() < 1e-9);
+        let text = persist::describe(&path, &info, agent.as_ref(), Some(3));
+        assert!(text.contains("BQ-FALCON") && text.contains("confidence histogram"));
+        assert!(text.contains("rules (3 of"), "{text}");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+#[test]
+fn a_failed_save_keeps_the_existing_snapshot() {
+    let bytes = trained(ScalarKind::F32, 16, 50);
+    let dir = temp_dir("atomic");
+    let path = dir.join("net.bin");
+    persist::save_file(&path, &bytes).unwrap();
+    // The temporary file cannot be created (a folder is in the way): the save fails and the
+    // old snapshot is untouched.
+    std::fs::create_dir_all(dir.join("net.bin.tmp")).unwrap();
+    let other = trained(ScalarKind::F32, 16, 60);
+    assert!(persist::save_file(&path, &other).is_err());
+    assert_eq!(std::fs::read(&path).unwrap(), bytes);
+    // Bad bytes are never written.
+    std::fs::remove_dir_all(dir.join("net.bin.tmp")).unwrap();
+    assert!(persist::save_file(&path, &other[..other.len() - 1]).is_err());
+    assert_eq!(std::fs::read(&path).unwrap(), bytes);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn every_flip_and_truncation_of_a_trained_snapshot_is_refused() {
+    let bytes = trained(ScalarKind::F32, 16, 200);
+    let mut flips = 0;
+    for i in 0..bytes.len() {
+        for bit in 0..8 {
+            let mut b = bytes.clone();
+            b[i] ^= 1 << bit;
+            assert!(persist::load_agent(&b).is_err(), "flip {i}.{bit}");
+            flips += 1;
+        }
+    }
+    assert_eq!(flips, 8 * bytes.len());
+    for n in 0..bytes.len() {
+        let err = snapshot::inspect(&bytes[..n]).unwrap_err();
+        assert!(matches!(err, SnapshotError::Truncated { .. }), "{n}: {err}");
+        assert!(persist::load_agent(&bytes[..n]).is_err());
+    }
+}
+
+/// The full sweep of a large file: `SNAPSHOT=net.bin cargo test --release -p falcon-tests
+/// --test snapshots -- --ignored`.
+#[test]
+#[ignore = "needs SNAPSHOT=path"]
+fn every_flip_of_a_given_snapshot_is_refused() {
+    let path = std::env::var("SNAPSHOT").expect("SNAPSHOT=path of a snapshot");
+    let bytes = std::fs::read(path).unwrap();
+    assert!(persist::load_agent(&bytes).is_ok());
+    let mut b = bytes.clone();
+    let mut crc = 0;
+    for i in 0..bytes.len() {
+        for bit in 0..8 {
+            b[i] ^= 1 << bit;
+            match snapshot::inspect(&b) {
+                Err(SnapshotError::BadCrc { .. }) => crc += 1,
+                Err(_) => {}
+                Ok(_) => panic!("flip {i}.{bit} accepted"),
+            }
+            assert!(persist::load_agent(&b).is_err());
+            b[i] ^= 1 << bit;
+        }
+    }
+    println!(
+        "{} flips of {} bytes refused, {crc} by the CRC",
+        8 * bytes.len(),
+        bytes.len()
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    #[test]
+    fn random_bytes_are_refused(bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
+        prop_assert!(persist::load_agent(&bytes).is_err());
+    }
+
+    #[test]
+    fn random_bytes_after_a_valid_header_are_refused(
+        body in proptest::collection::vec(any::<u8>(), 0..2048),
+    ) {
+        let mut bytes = b"FLCN\x01".to_vec();
+        bytes.extend_from_slice(&body);
+        prop_assert!(persist::load_agent(&bytes).is_err());
+    }
+}
