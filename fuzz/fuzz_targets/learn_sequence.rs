@@ -30,7 +30,9 @@ struct Input {
 macro_rules! run {
     ($s:ty, $cap:expr, $input:expr, $config:expr) => {
         match &$input.ops {
-            Ops::Td(ops) => run_td::<$s, $cap>($config, $input.seed, &ops[..ops.len().min(MAX_OPS)]),
+            Ops::Td(ops) => {
+                run_td::<$s, $cap>($config, $input.seed, &ops[..ops.len().min(MAX_OPS)])
+            }
             Ops::Reactive(ops) => {
                 run_reactive::<$s, $cap>($config, $input.seed, &ops[..ops.len().min(MAX_OPS)])
             }

@@ -67,7 +67,10 @@ fn one_step<S: Scalar>(config: &Config) {
     let mut td = TdFalcon::<S, 4, 3, 2>::new(config);
     for r in [0.0, 1.0, 0.5] {
         td.act(&s, ActionSet::all(3), &mut rng).unwrap();
-        let next = Next::Continue { state: &s, valid: ActionSet::all(3) };
+        let next = Next::Continue {
+            state: &s,
+            valid: ActionSet::all(3),
+        };
         let report = td.learn(r, next, &mut rng).unwrap();
         check_unit("Q", report.q);
         check_unit("Q_new", report.q_new);

@@ -219,7 +219,11 @@ pub fn search_margin<const ST: usize, const AC: usize, const C: usize>(
             return margin;
         }
         if search.tracking && (x.norms[0] == 0.0 || o[0] >= rho[0] * x.norms[0]) {
-            let m0 = if x.norms[0] == 0.0 { 1.0 } else { o[0] / x.norms[0] };
+            let m0 = if x.norms[0] == 0.0 {
+                1.0
+            } else {
+                o[0] / x.norms[0]
+            };
             rho[0] = (m0 + f64::from(params.match_tracking)).min(1.0);
         }
     }
@@ -240,12 +244,13 @@ fn confidence_near_tie<const ST: usize, const AC: usize, const C: usize>(
         .map(|n| f64::from(n.confidence()))
         .collect();
     let tau = f64::from(params.confidence.prune_threshold);
-    c.iter().enumerate().any(|(i, a)| {
-        (a - tau).abs() <= tol || c[i + 1..].iter().any(|b| (a - b).abs() <= tol)
-    }) || net
-        .categories()
-        .iter()
-        .any(|n| (f64::from(n.confidence()) - tau).abs() <= tol)
+    c.iter()
+        .enumerate()
+        .any(|(i, a)| (a - tau).abs() <= tol || c[i + 1..].iter().any(|b| (a - b).abs() <= tol))
+        || net
+            .categories()
+            .iter()
+            .any(|n| (f64::from(n.confidence()) - tau).abs() <= tol)
 }
 
 /// Converts a fixed-point template to `f32` (exact).
@@ -267,8 +272,16 @@ fn compare_nets<const ST: usize, const AC: usize, const C: usize>(
     assert_eq!(f.stats(), x.stats());
     let mut reward_diff = 0.0f64;
     for (j, (a, b)) in f.categories().iter().zip(x.categories()).enumerate() {
-        assert_eq!(a.state_template(), &wide(b.state_template()), "node {j} state");
-        assert_eq!(a.action_template(), &wide(b.action_template()), "node {j} action");
+        assert_eq!(
+            a.state_template(),
+            &wide(b.state_template()),
+            "node {j} state"
+        );
+        assert_eq!(
+            a.action_template(),
+            &wide(b.action_template()),
+            "node {j} action"
+        );
         let (ra, rb) = (a.reward_template(), wide(b.reward_template()));
         if exact_reward {
             assert_eq!(ra, &rb, "node {j} reward");
@@ -277,7 +290,10 @@ fn compare_nets<const ST: usize, const AC: usize, const C: usize>(
             reward_diff = reward_diff.max((f64::from(*p) - f64::from(*q)).abs());
         }
         let dc = (f64::from(a.confidence()) - f64::from(b.confidence().to_f32())).abs();
-        assert!(dc <= conf_tol, "node {j}: confidences differ by {dc} > {conf_tol}");
+        assert!(
+            dc <= conf_tol,
+            "node {j}: confidences differ by {dc} > {conf_tol}"
+        );
         assert_eq!(a.last_used(), b.last_used());
         assert_eq!(a.one_hot_action(), b.one_hot_action());
     }
@@ -321,7 +337,10 @@ fn value_query_in_sync<const C: usize>(
             let gamma = f.contribution().map(f64::from);
             let tol = choice_tol(gamma, exact.norms);
             let d = (f64::from(cf.value) - f64::from(cx.value.to_f32())).abs();
-            assert!(d <= tol, "value query, action {a}: T differs by {d} > {tol}");
+            assert!(
+                d <= tol,
+                "value query, action {a}: T differs by {d} > {tol}"
+            );
             continue;
         }
         let search = Search {
@@ -347,7 +366,11 @@ pub fn run_network(config: &Config, ops: &[NetOp]) {
     let mut f = Falcon::<f32, STATE, ACTION, CAP>::new(config);
     let mut x = Falcon::<Fixed, STATE, ACTION, CAP>::new(config);
     let (gf, gx) = (f.contribution(), x.contribution());
-    assert_eq!(gf, gx.map(|g| g.to_f32()), "grid parameters convert exactly");
+    assert_eq!(
+        gf,
+        gx.map(|g| g.to_f32()),
+        "grid parameters convert exactly"
+    );
     let gamma = gf.map(f64::from);
     let mut confidence_updates = 0u32;
     for op in ops {
@@ -397,7 +420,11 @@ pub fn run_network(config: &Config, ops: &[NetOp]) {
                 }
             }
             NetOp::PredictActions(s, valid) => {
-                let valid = if set_ok::<ACTION>(valid.0) { valid.0 } else { ActionSet::all(ACTION) };
+                let valid = if set_ok::<ACTION>(valid.0) {
+                    valid.0
+                } else {
+                    ActionSet::all(ACTION)
+                };
                 if !value_query_in_sync(&f, &x, params, &s.0, valid) {
                     return;
                 }
@@ -475,7 +502,11 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
             assert_eq!(f.epsilon(), x.epsilon());
             continue;
         };
-        let valid = if set_ok::<ACTION>(valid.0) { valid.0 } else { ActionSet::all(ACTION) };
+        let valid = if set_ok::<ACTION>(valid.0) {
+            valid.0
+        } else {
+            ActionSet::all(ACTION)
+        };
         let q_tol = reward_diff + DELTA + F32_SLACK;
         // The value query: same winners (or a near-tie), Q within tolerance.
         if !value_query_in_sync(f.network(), x.network(), params, &s.0, valid) {
@@ -498,13 +529,20 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
         let af = f.act(&s.0, valid, &mut rf).unwrap();
         let ax = x.act(&s.0, valid, &mut rx).unwrap();
         if af != ax || rf != rx {
-            assert!(q_near_tie(), "act: {af} (f32) vs {ax} (I16F16) without a near-tie of Q");
+            assert!(
+                q_near_tie(),
+                "act: {af} (f32) vs {ax} (I16F16) without a near-tie of Q"
+            );
             return;
         }
         // The next state's value query.
         let (next_state, next_valid) = match next {
             NextOp::Continue(s2, v) | NextOp::Truncated(s2, v) => {
-                let v = if set_ok::<ACTION>(v.0) { v.0 } else { ActionSet::all(ACTION) };
+                let v = if set_ok::<ACTION>(v.0) {
+                    v.0
+                } else {
+                    ActionSet::all(ACTION)
+                };
                 if !value_query_in_sync(f.network(), x.network(), params, &s2.0, v) {
                     return;
                 }

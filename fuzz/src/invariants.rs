@@ -14,10 +14,17 @@ use falcon_core::{Falcon, LearnOutcome, Scalar};
 pub fn check_network<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>(
     net: &Falcon<S, STATE, ACTION, CAP>,
 ) {
-    assert!(net.len() <= CAP, "{} nodes in a network of capacity {CAP}", net.len());
+    assert!(
+        net.len() <= CAP,
+        "{} nodes in a network of capacity {CAP}",
+        net.len()
+    );
     assert_eq!(net.categories().len(), net.len());
     for (j, node) in net.categories().iter().enumerate() {
-        assert!(node.is_well_formed(), "node {j} is not well formed: {node:?}");
+        assert!(
+            node.is_well_formed(),
+            "node {j} is not well formed: {node:?}"
+        );
         for (k, inv) in node.inverse_denominators().iter().enumerate() {
             assert!(
                 *inv > S::ZERO,
@@ -48,7 +55,10 @@ pub fn check_unit(what: &str, v: f32) {
 pub fn check_outcome(outcome: &LearnOutcome, before: usize, after: usize, cap: usize) {
     match *outcome {
         LearnOutcome::Resonated { index } | LearnOutcome::Overwritten { index } => {
-            assert!(index < before && after == before, "{outcome:?}: {before} -> {after}");
+            assert!(
+                index < before && after == before,
+                "{outcome:?}: {before} -> {after}"
+            );
         }
         LearnOutcome::Committed { index } => {
             assert!(
@@ -64,7 +74,10 @@ pub fn check_outcome(outcome: &LearnOutcome, before: usize, after: usize, cap: u
             check_unit("evicted confidence", confidence);
         }
         LearnOutcome::Dropped => {
-            assert!(before == cap && after == cap, "{outcome:?}: {before} -> {after}");
+            assert!(
+                before == cap && after == cap,
+                "{outcome:?}: {before} -> {after}"
+            );
         }
     }
 }

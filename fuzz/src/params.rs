@@ -1,9 +1,7 @@
 //! Arbitrary parameters: a preset with a few fields changed.
 
 use arbitrary::{Arbitrary, Result, Unstructured};
-use falcon_core::{
-    CapacityPolicy, Exploration, InputPolicy, Params, QReadout, SarsaMode, TdRule,
-};
+use falcon_core::{CapacityPolicy, Exploration, InputPolicy, Params, QReadout, SarsaMode, TdRule};
 
 use crate::inputs::{Bad, grid};
 
@@ -85,8 +83,11 @@ fn params(u: &mut Unstructured<'_>, wild: bool) -> Result<Params> {
                 ][usize::from(field / 40) % 4]
             }
             20 => {
-                td.readout = [QReadout::FirstComponent, QReadout::Ratio, QReadout::Centroid]
-                    [usize::from(field / 40) % 3]
+                td.readout = [
+                    QReadout::FirstComponent,
+                    QReadout::Ratio,
+                    QReadout::Centroid,
+                ][usize::from(field / 40) % 3]
             }
             21 => {
                 td.sarsa = if field & 0x40 == 0 {

@@ -114,9 +114,7 @@ fn save_td<S: Scalar, const CAP: usize>(a: &TdFalcon<S, STATE, ACTION, CAP>) -> 
     Ok(buf)
 }
 
-fn save_reactive<S: Scalar, const CAP: usize>(
-    a: &RFalcon<S, STATE, ACTION, CAP>,
-) -> SnapshotBytes {
+fn save_reactive<S: Scalar, const CAP: usize>(a: &RFalcon<S, STATE, ACTION, CAP>) -> SnapshotBytes {
     let mut buf = vec![0u8; RFalcon::<S, STATE, ACTION, CAP>::MAX_SNAPSHOT_LEN];
     let n = a.save(&mut buf)?.len();
     buf.truncate(n);
@@ -139,8 +137,15 @@ fn unchanged<T: std::fmt::Debug>(
     err: &Error,
 ) {
     let (b, a) = (format!("{before:?}"), format!("{after:?}"));
-    assert!(b == a, "a call that returned {err:?} changed the agent:\n{b}\n{a}");
-    assert_eq!(save(before), save(after), "snapshot bytes changed by {err:?}");
+    assert!(
+        b == a,
+        "a call that returned {err:?} changed the agent:\n{b}\n{a}"
+    );
+    assert_eq!(
+        save(before),
+        save(after),
+        "snapshot bytes changed by {err:?}"
+    );
 }
 
 /// The error `act` (or `q_values`) must return.
@@ -234,7 +239,12 @@ pub fn run_td<S: Scalar, const CAP: usize>(config: &Config, seed: u64, ops: &[Td
         check_unit("epsilon", agent.epsilon());
         assert!(agent.stats().steps >= steps);
         if let Some(s) = &probe {
-            for q in agent.q_values(s, ActionSet::all(ACTION)).unwrap().iter().flatten() {
+            for q in agent
+                .q_values(s, ActionSet::all(ACTION))
+                .unwrap()
+                .iter()
+                .flatten()
+            {
                 check_unit("Q", *q);
             }
         }
@@ -319,11 +329,11 @@ fn learn_td<S: Scalar, const CAP: usize>(
             );
             assert!(report.action < ACTION);
             check_outcome(&report.outcome, len, agent.network().len(), CAP);
+            assert_eq!(agent.stats().steps, before.stats().steps.saturating_add(1));
             assert_eq!(
-                agent.stats().steps,
-                before.stats().steps.saturating_add(1)
+                agent.network().clock(),
+                before.network().clock().wrapping_add(1)
             );
-            assert_eq!(agent.network().clock(), before.network().clock().wrapping_add(1));
         }
         Err(e) => {
             assert_eq!(Some(e), expected);
@@ -339,10 +349,10 @@ pub fn run_reactive<S: Scalar, const CAP: usize>(config: &Config, seed: u64, ops
     let mut rng = Pcg32::seed_from_u64(seed);
     let mut pending = false;
     let act = |agent: &mut RFalcon<S, STATE, ACTION, CAP>,
-                   rng: &mut Pcg32,
-                   pending: &mut bool,
-                   state: &Vector<STATE>,
-                   valid: &Mask<ACTION>|
+               rng: &mut Pcg32,
+               pending: &mut bool,
+               state: &Vector<STATE>,
+               valid: &Mask<ACTION>|
      -> bool {
         let before = agent.clone();
         let s = state.slice();
@@ -458,7 +468,8 @@ pub fn run_network<S: Scalar, const CAP: usize>(config: &Config, ops: &[NetOp]) 
             }
             NetOp::PredictActions(s, valid) => {
                 let s = s.slice();
-                if let Ok(p) = Pattern::<S, STATE, ACTION>::new(&s, &[0.0; ACTION], &[0.0; 2], policy)
+                if let Ok(p) =
+                    Pattern::<S, STATE, ACTION>::new(&s, &[0.0; ACTION], &[0.0; 2], policy)
                 {
                     let out = net.predict_actions(p.state(), valid.0, &gamma);
                     for (a, c) in out.iter().enumerate() {

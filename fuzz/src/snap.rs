@@ -16,7 +16,11 @@ pub fn crc32(bytes: &[u8]) -> u32 {
     for &b in bytes {
         crc ^= u32::from(b);
         for _ in 0..8 {
-            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
         }
     }
     !crc
@@ -137,7 +141,12 @@ impl<S: Scalar, const CAP: usize> Decoded for TdFalcon<S, 4, 3, CAP> {
         check_unit("epsilon", self.epsilon());
         assert!(self.next_action().is_none_or(|a| a < 3));
         for s in &PROBES {
-            for q in self.q_values(s, ActionSet::all(3)).unwrap().iter().flatten() {
+            for q in self
+                .q_values(s, ActionSet::all(3))
+                .unwrap()
+                .iter()
+                .flatten()
+            {
                 check_unit("Q", *q);
             }
         }
@@ -147,7 +156,10 @@ impl<S: Scalar, const CAP: usize> Decoded for TdFalcon<S, 4, 3, CAP> {
         for (i, s) in PROBES.iter().enumerate() {
             let a = self.act(s, ActionSet::all(3), &mut rng).unwrap();
             assert!(a < 3);
-            let next = Next::Continue { state: &PROBES[(i + 1) % 3], valid: ActionSet::all(3) };
+            let next = Next::Continue {
+                state: &PROBES[(i + 1) % 3],
+                valid: ActionSet::all(3),
+            };
             let len = self.network().len();
             let report = self.learn(0.5, next, &mut rng).unwrap();
             check_unit("Q", report.q);
@@ -193,8 +205,8 @@ pub fn check_decode<T: Decoded, S: Scalar>(bytes: &[u8]) {
     let Ok(mut obj) = T::load(bytes) else {
         return;
     };
-    let info = snapshot::inspect(bytes)
-        .unwrap_or_else(|e| panic!("loads, but inspect refuses it: {e:?}"));
+    let info =
+        snapshot::inspect(bytes).unwrap_or_else(|e| panic!("loads, but inspect refuses it: {e:?}"));
     assert_eq!(info.kind, T::KIND);
     assert_eq!(info.scalar.name(), S::NAME);
     assert_eq!(info.len, bytes.len());
@@ -203,7 +215,11 @@ pub fn check_decode<T: Decoded, S: Scalar>(bytes: &[u8]) {
     check_save::<S>(&saved);
     if let Ok(saved) = saved {
         let again = T::load(&saved).unwrap_or_else(|e| panic!("a re-saved snapshot fails: {e:?}"));
-        assert_eq!(again.save_vec().as_ref(), Ok(&saved), "save-load-save differs");
+        assert_eq!(
+            again.save_vec().as_ref(),
+            Ok(&saved),
+            "save-load-save differs"
+        );
     }
     obj.exercise();
 }

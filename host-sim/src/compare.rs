@@ -26,27 +26,37 @@
 //!   margin between its two largest choice values tells a *near-tie* (margin below
 //!   [`CHOICE_TOLERANCE`]: the `f32` rounding of the choice sums may legitimately order the two
 //!   nodes the other way) from a real winner mismatch.
-//! - **The move.** Both agents `act`. If their actions differ, the divergence is recorded and the
-//!   reference is made to follow the core (`override_action`, which recomputes its cached
-//!   Q(s, a)), so both keep learning the same experience.
+//! - **The move.** Both agents `act`. If their actions differ, the divergence is recorded (a
+//!   near-tie when the reference's two largest Q values differ by less than [`Q_TOLERANCE`] or a
+//!   winner of the step was a near-tie) and the reference is made to follow the core
+//!   (`override_action`, which recomputes its cached Q(s, a)), so both keep learning the same
+//!   experience.
+//! - **The TD target.** Before learning, the value query of the next state (what the next-state
+//!   value M reads) is compared the same way.
 //! - **Learning.** Both agents `learn` the step; their learning outcomes (resonance with node j,
 //!   commit, eviction, overwrite, drop; for R-FALCON also reward or penalty) and Q_new are
-//!   compared, then the node counts, every template value and every confidence.
+//!   compared, then the node counts, every template value and every confidence (beyond
+//!   [`Q_TOLERANCE`] or [`CONFIDENCE_TOLERANCE`]: a `Weights` divergence).
 //! - **Near-ties in learning.** A learning search can legitimately end differently when one of
 //!   its decisions sits on a knife edge: two choice values within [`CHOICE_TOLERANCE`], a match
 //!   value within [`MATCH_TOLERANCE`] of a vigilance (baseline or raised by match tracking), or
 //!   two eviction candidates whose confidences are within [`CONFIDENCE_TOLERANCE`]. The minefield
 //!   makes such exact ties common: sonar readings are 1/k, so a state match of exactly 1.2/6 =
 //!   0.2 = ρ̄ happens, and which side of ρ̄ it falls on is decided by rounding alone.
-//!   [`learning_near_tie`] checks the reference's network for such a decision; when it finds one,
-//!   the mismatch is counted as a near-tie and (unless `--strict`) the reference adopts the core's
-//!   nodes, so that the comparison goes on from a common state. A mismatch without a near-tie is
-//!   *unexplained*: it is a discrepancy between the implementations, and nothing is re-synchronized.
+//!   [`learning_near_tie`] replays the reference's search on its network before learning and
+//!   checks that the core's outcome is reachable by turning such knife-edge decisions only; if it
+//!   is, the mismatch is a near-tie. A mismatch it cannot explain is *unexplained*: a discrepancy
+//!   between the implementations.
+//! - **Re-synchronization.** After a step with any near-tie (a winner, the action, the TD target
+//!   or the learning search), the reference adopts the core's nodes (widened to `f64`, counted in
+//!   `node_resyncs`), so that the comparison goes on from a common state and later differences
+//!   measure rounding, not the consequences of one knife-edge decision. `--strict` turns this off.
+//!   Nothing is re-synchronized after an unexplained mismatch.
 //!
-//! The first disagreement of any kind (winner, action, learning outcome or node count) is the
-//! *first divergence*, with a flag saying whether it was a near-tie; the counters say how many of
-//! each kind followed. With `--strict`, a learning mismatch leaves the networks with different
-//! nodes, and later differences are its consequences.
+//! The first disagreement of any kind (winner, action, learning outcome, node count, weights) is
+//! the *first divergence*, with the near-tie that explains it, if any; `first_unexplained` is the
+//! first one without. The counters say how many of each kind there were. With `--strict`, a
+//! near-tie leaves the networks different, and later differences are its consequences.
 //!
 //! # JSON
 //!

@@ -197,13 +197,34 @@ fn all_zero_and_all_one_inputs() {
     }
 }
 
-/// Core bug (reported, not fixed here): with a learning rate β < 1, Eq. (4) computed in `f32` as
-/// (1 − β)·w + β·(x ∧ w) can round above w when x ≥ w (e.g. β = 0.01, w = 0.13 gives
-/// 0.13000001). Debug builds then panic on the `debug_assert!` in `learn_channel` ("fuzzy-ART
-/// learning never increases a weight"): a panic on valid input. Release builds let the weight
-/// grow by one ulp.
+/// Core bug (reported, not fixed here): the overlap |x ∧ w| and the norm |x| are summed in
+/// different orders (`Scalar::overlap` in four interleaved lanes, `Scalar::norm` left to right),
+/// so for a node that contains the input (w ≥ x, hence x ∧ w = x) the core can compute a state
+/// match below 1: here 1.4 against |x| = 1.4000001. With the state vigilance at 1 (set, or
+/// raised to 1 by match tracking) the very pattern a node holds then fails to resonate with it,
+/// and a duplicate node is committed. The reference (and the spec) give m = 1 exactly.
 #[test]
-#[ignore = "core bug (reported): slow learning can round a weight up and trip a debug assertion"]
+fn the_same_pattern_twice_resonates_at_vigilance_one() {
+    let mut p = Params::delayed_reward();
+    p.vigilance = [1.0, 0.2, 0.5];
+    let mut net = Falcon::<f32, 4, 3, 4>::new(&p.check().unwrap());
+    let gamma = net.contribution();
+    let x = Pattern::<f32, 4, 3>::new(
+        &[0.2, 0.5, 0.5, 0.2],
+        &[0.0, 1.0, 0.0],
+        &[0.5, 0.5],
+        InputPolicy::Reject,
+    )
+    .unwrap();
+    assert_eq!(net.learn(&x, &gamma), LearnOutcome::Committed { index: 0 });
+    assert_eq!(net.learn(&x, &gamma), LearnOutcome::Resonated { index: 0 });
+}
+
+/// Regression: with a learning rate β < 1, Eq. (4) computed in `f32` as (1 − β)·w + β·(x ∧ w)
+/// can round above w when x ≥ w (β = 0.01, w = 0.13 gives 0.13000001). The core used to let the
+/// weight grow by one ulp, and debug builds panicked on its "never increases a weight"
+/// assertion; it now caps the result at w.
+#[test]
 fn slow_learning_never_increases_a_weight() {
     let mut p = Params::delayed_reward();
     p.learning_rate = [0.01, 1.0, 1.0];

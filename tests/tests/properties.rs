@@ -49,10 +49,9 @@ fn params(beta_one: bool) -> impl Strategy<Value = Params> {
     (
         prop::array::uniform3(0.001f32..=1.0),
         prop::array::uniform3(vigilance()),
-        // Learning rates: dyadic values only. With other values β < 1 the core's `f32` Eq. (4)
-        // can round a weight up and trip its debug assertion (reported core bug, see
-        // `edge_cases::slow_learning_never_increases_a_weight`); for dyadic β it cannot.
-        prop::array::uniform3(prop::sample::select(vec![1.0f32, 0.75, 0.5, 0.25, 0.125])),
+        // Learning rates, slow ones included (β < 1 once tripped the core's debug assertion, see
+        // `edge_cases::slow_learning_never_increases_a_weight`).
+        prop::array::uniform3(prop_oneof![Just(1.0f32), 0.05f32..=1.0]),
         0.0f32..=0.01,
         any::<bool>(),
         prop::sample::select(vec![

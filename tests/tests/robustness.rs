@@ -53,7 +53,12 @@ fn state_with(v: f32) -> [f32; STATE] {
 }
 
 fn wrong_lengths() -> Vec<Vec<f32>> {
-    vec![vec![], S1[..3].to_vec(), [&S1[..], &[0.5]].concat(), vec![0.5; 64]]
+    vec![
+        vec![],
+        S1[..3].to_vec(),
+        [&S1[..], &[0.5]].concat(),
+        vec![0.5; 64],
+    ]
 }
 
 fn length_error(found: usize) -> InputError {
@@ -120,7 +125,11 @@ fn td_rejects<S: Scalar>(
 ) {
     let before = td_fingerprint(agent);
     assert_eq!(call(agent), Err(expected));
-    assert_eq!(td_fingerprint(agent), before, "{expected:?} changed the agent");
+    assert_eq!(
+        td_fingerprint(agent),
+        before,
+        "{expected:?} changed the agent"
+    );
 }
 
 fn td_contract<S: Scalar>(policy: InputPolicy, rule: TdRule) {
@@ -139,11 +148,19 @@ fn td_contract<S: Scalar>(policy: InputPolicy, rule: TdRule) {
         };
         let e = Error::Input(e);
         td_rejects(&mut agent, e, |a| a.act(&s, all, &mut rng).map(|_| ()));
-        td_rejects(&mut agent, e, |a| a.act_greedy(&s, all, &mut rng).map(|_| ()));
+        td_rejects(&mut agent, e, |a| {
+            a.act_greedy(&s, all, &mut rng).map(|_| ())
+        });
         td_rejects(&mut agent, e, |a| a.q_values(&s, all).map(|_| ()));
-        let next = Next::Continue { state: &s, valid: all };
+        let next = Next::Continue {
+            state: &s,
+            valid: all,
+        };
         td_rejects(&mut agent, e, |a| a.learn(0.5, next, &mut rng).map(|_| ()));
-        let next = Next::Truncated { state: &s, valid: all };
+        let next = Next::Truncated {
+            state: &s,
+            valid: all,
+        };
         td_rejects(&mut agent, e, |a| a.learn(0.5, next, &mut rng).map(|_| ()));
     }
     // Wrong lengths.
@@ -151,14 +168,19 @@ fn td_contract<S: Scalar>(policy: InputPolicy, rule: TdRule) {
         let e = Error::Input(length_error(s.len()));
         td_rejects(&mut agent, e, |a| a.act(&s, all, &mut rng).map(|_| ()));
         td_rejects(&mut agent, e, |a| a.q_values(&s, all).map(|_| ()));
-        let next = Next::Continue { state: &s, valid: all };
+        let next = Next::Continue {
+            state: &s,
+            valid: all,
+        };
         td_rejects(&mut agent, e, |a| a.learn(0.5, next, &mut rng).map(|_| ()));
     }
     // Invalid action sets, now and at the next state.
     for valid in bad_sets() {
         let e = Error::Input(InputError::InvalidActionSet);
         td_rejects(&mut agent, e, |a| a.act(&S1, valid, &mut rng).map(|_| ()));
-        td_rejects(&mut agent, e, |a| a.act_greedy(&S1, valid, &mut rng).map(|_| ()));
+        td_rejects(&mut agent, e, |a| {
+            a.act_greedy(&S1, valid, &mut rng).map(|_| ())
+        });
         td_rejects(&mut agent, e, |a| a.q_values(&S1, valid).map(|_| ()));
         let next = Next::Continue { state: &S2, valid };
         td_rejects(&mut agent, e, |a| a.learn(0.5, next, &mut rng).map(|_| ()));
@@ -169,18 +191,24 @@ fn td_contract<S: Scalar>(policy: InputPolicy, rule: TdRule) {
             continue;
         };
         let e = Error::Input(match expected {
-            Some(InputError::NonFinite { channel, .. }) => InputError::NonFinite { channel, index: 0 },
+            Some(InputError::NonFinite { channel, .. }) => {
+                InputError::NonFinite { channel, index: 0 }
+            }
             _ => InputError::OutOfRange {
                 channel: Channel::Reward,
                 index: 0,
             },
         });
-        td_rejects(&mut agent, e, |a| a.learn(r, Next::Success, &mut rng).map(|_| ()));
+        td_rejects(&mut agent, e, |a| {
+            a.learn(r, Next::Success, &mut rng).map(|_| ())
+        });
         let bad_next = Next::Continue {
             state: &[f32::NAN; STATE],
             valid: all,
         };
-        td_rejects(&mut agent, e, |a| a.learn(r, bad_next, &mut rng).map(|_| ()));
+        td_rejects(&mut agent, e, |a| {
+            a.learn(r, bad_next, &mut rng).map(|_| ())
+        });
     }
     // None of it happened: the agent and a twin that never saw the bad calls go on alike (the
     // rejected calls drew no random numbers either).
@@ -200,8 +228,12 @@ fn td_contract<S: Scalar>(policy: InputPolicy, rule: TdRule) {
 
     // Without a pending action.
     let e = Error::NoPendingAction;
-    td_rejects(&mut agent, e, |a| a.learn(0.5, Next::Success, &mut rng).map(|_| ()));
-    td_rejects(&mut agent, e, |a| a.learn(f32::NAN, Next::Success, &mut rng).map(|_| ()));
+    td_rejects(&mut agent, e, |a| {
+        a.learn(0.5, Next::Success, &mut rng).map(|_| ())
+    });
+    td_rejects(&mut agent, e, |a| {
+        a.learn(f32::NAN, Next::Success, &mut rng).map(|_| ())
+    });
 }
 
 #[test]
@@ -247,7 +279,9 @@ fn trained_reactive<S: Scalar>(policy: InputPolicy) -> (Reactive<S>, Pcg32) {
     for i in 0..10 {
         let s = if i % 2 == 0 { S1 } else { S2 };
         agent.act(&s, ActionSet::all(ACTION), &mut rng).unwrap();
-        agent.learn(if i % 3 == 0 { 0.9 } else { 0.1 }, i % 4 == 3).unwrap();
+        agent
+            .learn(if i % 3 == 0 { 0.9 } else { 0.1 }, i % 4 == 3)
+            .unwrap();
     }
     assert!(agent.network().len() > 1);
     agent.act(&S1, ActionSet::all(ACTION), &mut rng).unwrap();
@@ -262,7 +296,11 @@ fn reactive_rejects<S: Scalar>(
 ) {
     let before = reactive_fingerprint(agent);
     assert_eq!(call(agent), Err(expected));
-    assert_eq!(reactive_fingerprint(agent), before, "{expected:?} changed the agent");
+    assert_eq!(
+        reactive_fingerprint(agent),
+        before,
+        "{expected:?} changed the agent"
+    );
 }
 
 fn reactive_contract<S: Scalar>(policy: InputPolicy) {
@@ -273,7 +311,9 @@ fn reactive_contract<S: Scalar>(policy: InputPolicy) {
     for (v, expected) in bad_values(Channel::State, policy) {
         let Some(e) = expected else { continue };
         let s = state_with(v);
-        reactive_rejects(&mut agent, Error::Input(e), |a| a.act(&s, all, &mut rng).map(|_| ()));
+        reactive_rejects(&mut agent, Error::Input(e), |a| {
+            a.act(&s, all, &mut rng).map(|_| ())
+        });
     }
     for s in wrong_lengths() {
         let e = Error::Input(length_error(s.len()));
@@ -364,7 +404,9 @@ fn every_bad_parameter_class_gets_a_typed_error() {
     let unit_fields: [(&str, Edit); 11] = [
         ("match tracking", |p, v| p.match_tracking = v),
         ("initial confidence", |p, v| p.confidence.initial = v),
-        ("confidence reinforcement", |p, v| p.confidence.reinforce = v),
+        ("confidence reinforcement", |p, v| {
+            p.confidence.reinforce = v
+        }),
         ("confidence penalty", |p, v| p.confidence.penalize = v),
         ("confidence decay", |p, v| p.confidence.decay = v),
         ("prune threshold", |p, v| p.confidence.prune_threshold = v),
@@ -442,4 +484,55 @@ fn every_bad_parameter_class_gets_a_typed_error() {
     let mut p = Params::delayed_reward();
     p.choice[0] = f32::NAN;
     assert!(p.check().unwrap_err().to_string().contains("NaN"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Regressions found by the fuzz targets
+// ---------------------------------------------------------------------------------------------
+
+/// Found by `params` (and `learn_sequence`): with a learning rate β < 1 whose last fixed-point
+/// bit is set, (1 − β)·w and β·(x ∧ w) can both round up, so template learning *raised* a weight
+/// by one unit (and tripped the `debug_assert!` that it never does). Minimal input: an `I16F16`
+/// network with β₃ = 0.43529412, the same pattern with reward (0.5, 0.5) learned twice.
+#[test]
+fn slow_learning_never_raises_a_weight_through_rounding() {
+    let mut p = Params::delayed_reward();
+    p.learning_rate = [1.0, 1.0, 0.435_294_12];
+    let config = p.check().unwrap();
+    let mut net = Falcon::<I16F16, 2, 1, 2>::new(&config);
+    let gamma = net.contribution();
+    let x = Pattern::new(&[0.25, 0.75], &[1.0], &[0.5, 0.5], InputPolicy::Reject).unwrap();
+    net.learn(&x, &gamma);
+    assert_eq!(
+        net.learn(&x, &gamma),
+        falcon_core::LearnOutcome::Resonated { index: 0 }
+    );
+    let half = I16F16::from_num(0.5);
+    assert_eq!(net.categories()[0].reward_template(), &[half, half]);
+
+    // Every weight and every β on a grid, both scalars: never above the old weight.
+    fn sweep<S: Scalar>() {
+        for b in 1..=64u16 {
+            let beta = f32::from(b) / 64.0 - f32::from(b % 3) * 1e-4;
+            for w in 1..=32u16 {
+                let w = f32::from(w) / 32.0 - f32::from(w % 5) * 3e-5;
+                let mut p = Params::delayed_reward();
+                p.learning_rate = [beta; 3];
+                p.vigilance = [0.0; 3];
+                let mut net = Falcon::<S, 1, 1, 1>::new(&p.check().unwrap());
+                let gamma = net.contribution();
+                let first = Pattern::new(&[w], &[w], &[w, w], InputPolicy::Reject).unwrap();
+                net.learn(&first, &gamma);
+                let old = *net.categories()[0].state_template();
+                let again = Pattern::new(&[1.0], &[1.0], &[1.0, 1.0], InputPolicy::Reject).unwrap();
+                net.learn(&again, &gamma);
+                let node = &net.categories()[0];
+                assert!(node.state_template() <= &old, "β {beta}, w {w}: {node:?}");
+                assert!(node.action_template() <= &old, "β {beta}, w {w}: {node:?}");
+                assert!(node.reward_template().iter().all(|r| *r <= old[0]));
+            }
+        }
+    }
+    sweep::<f32>();
+    sweep::<I16F16>();
 }

@@ -29,7 +29,7 @@ use falcon_core::{Config, Exploration};
 use minefield::{ACTIONS, Observation, Step};
 use rand_pcg::Pcg32;
 
-use super::{Mlp, STATE_INPUTS, Successor, symmetric_sigmoid, valid_values};
+use super::{Activation, Mlp, STATE_INPUTS, Successor, valid_values};
 use crate::agents::{Learner, LearnerStats};
 
 /// Network inputs: state inputs, then the one-hot action.
@@ -57,6 +57,8 @@ pub struct BpqParams {
     pub failure_value: f64,
     /// Q = `value_scale` × network output.
     pub value_scale: f64,
+    /// The unit function of the hidden and output units.
+    pub activation: Activation,
     /// The exploration policy and its ε schedule.
     pub exploration: Exploration,
 }
@@ -75,7 +77,7 @@ impl BpqParams {
         let discount = f64::from(td.discount);
         Self {
             hidden: 36,
-            learning_rate: 0.3,
+            learning_rate: 0.1,
             momentum: 0.5,
             init_range: 0.5,
             td_rate: f64::from(td.learning_rate),
@@ -83,6 +85,7 @@ impl BpqParams {
             success_value: f64::from(td.success_value),
             failure_value: f64::from(td.failure_value),
             value_scale: 1.0 + discount,
+            activation: Activation::Symmetric,
             exploration: Self::EXPLORATION,
         }
     }
@@ -119,7 +122,7 @@ impl BpQ {
     pub fn new(params: BpqParams) -> Self {
         Self {
             params,
-            net: Mlp::new(INPUTS, params.hidden, 1, true),
+            net: Mlp::new(INPUTS, params.hidden, 1, true).with_activation(params.activation),
             initialized: false,
             epsilon: EpsilonSchedule::new(&params.exploration),
             last: None,
@@ -178,14 +181,15 @@ impl BpQ {
         }
         let w2 = self.net.output_weights();
         let h = self.params.hidden;
+        let f = self.params.activation;
         let mut q = [0.0; ACTIONS];
         for (a, qa) in q.iter_mut().enumerate() {
             let mut z = w2[h];
             for (j, base) in self.base.iter().enumerate() {
-                let hj = symmetric_sigmoid(base + w1[j * stride + STATE_INPUTS + a]);
+                let hj = f.apply(base + w1[j * stride + STATE_INPUTS + a]);
                 z += w2[j] * hj;
             }
-            *qa = self.params.value_scale * symmetric_sigmoid(z);
+            *qa = self.params.value_scale * f.apply(z);
         }
         q
     }
@@ -231,7 +235,8 @@ impl Learner for BpQ {
             Successor::Grounded(m) => m,
             Successor::Bootstrap(obs) => self.max_q(obs),
         };
-        let ret = ((f64::from(step.reward) + p.discount * next) / p.value_scale).clamp(-1.0, 1.0);
+        let (lo, hi) = p.activation.range();
+        let ret = ((f64::from(step.reward) + p.discount * next) / p.value_scale).clamp(lo, hi);
         self.net.forward(&x, &mut self.hidden, &mut self.out);
         // Toward Q + α·(y − Q): the error is α·(Q − y) (in output units).
         let d_out = [p.td_rate * (self.out[0] - ret)];
@@ -276,8 +281,9 @@ mod tests {
         let p = params();
         assert_eq!(
             (p.hidden, p.learning_rate, p.momentum, p.init_range),
-            (36, 0.3, 0.5, 0.5)
+            (36, 0.1, 0.5, 0.5)
         );
+        assert_eq!(p.activation, Activation::Symmetric);
         assert_eq!(p.discount, 0.9f32 as f64);
         assert_eq!(p.exploration, BpqParams::EXPLORATION);
         let size = p.model_size();
@@ -290,20 +296,25 @@ mod tests {
     /// The shared-state evaluation equals a plain forward pass of each (state, action) input.
     #[test]
     fn fast_q_values_equal_the_forward_pass() {
-        let mut rng = Pcg32::seed_from_u64(1);
-        let mut agent = BpQ::new(params());
-        let env = Minefield::new(FieldConfig::default(), 2).unwrap();
-        let obs = env.observation();
-        agent.act(&obs, &mut rng);
-        let q = agent.q_values(&obs);
-        let s = state_inputs(&obs);
-        for (a, qa) in q.iter().enumerate() {
-            let mut hidden = vec![0.0; 36];
-            let mut out = [0.0];
-            agent
-                .network()
-                .forward(&BpQ::input(&s, a), &mut hidden, &mut out);
-            assert!((qa - agent.params().value_scale * out[0]).abs() < 1e-12);
+        for activation in [Activation::Symmetric, Activation::Logistic] {
+            let mut rng = Pcg32::seed_from_u64(1);
+            let mut agent = BpQ::new(BpqParams {
+                activation,
+                ..params()
+            });
+            let env = Minefield::new(FieldConfig::default(), 2).unwrap();
+            let obs = env.observation();
+            agent.act(&obs, &mut rng);
+            let q = agent.q_values(&obs);
+            let s = state_inputs(&obs);
+            for (a, qa) in q.iter().enumerate() {
+                let mut hidden = vec![0.0; 36];
+                let mut out = [0.0];
+                agent
+                    .network()
+                    .forward(&BpQ::input(&s, a), &mut hidden, &mut out);
+                assert!((qa - agent.params().value_scale * out[0]).abs() < 1e-12);
+            }
         }
     }
 

@@ -175,8 +175,49 @@ pub fn symmetric_sigmoid_slope(y: f64) -> f64 {
     0.5 * (1.0 - y * y)
 }
 
-/// A fully connected network with one hidden layer and symmetric-sigmoid hidden and output
-/// units, trained by online gradient descent with an optional momentum term.
+/// The unit function of a network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Activation {
+    /// [`symmetric_sigmoid`], values in `(−1, 1)` (TNN08: "symmetrical sigmoid").
+    #[default]
+    Symmetric,
+    /// The logistic `1/(1 + e^(−z))`, values in `(0, 1)`, slope `y(1 − y)` (the unit of the
+    /// classic BPN code whose layer layout and parameter names, η 0.25 and momentum α 0.5, the
+    /// lab's BP-Q carries).
+    Logistic,
+}
+
+impl Activation {
+    /// The unit's output for net input `z`.
+    #[inline]
+    pub fn apply(self, z: f64) -> f64 {
+        match self {
+            Self::Symmetric => symmetric_sigmoid(z),
+            Self::Logistic => 1.0 / (1.0 + (-z).exp()),
+        }
+    }
+
+    /// The slope at the point where the unit outputs `y`.
+    #[inline]
+    pub fn slope(self, y: f64) -> f64 {
+        match self {
+            Self::Symmetric => symmetric_sigmoid_slope(y),
+            Self::Logistic => y * (1.0 - y),
+        }
+    }
+
+    /// The range of the outputs, `(lo, hi)`.
+    pub fn range(self) -> (f64, f64) {
+        match self {
+            Self::Symmetric => (-1.0, 1.0),
+            Self::Logistic => (0.0, 1.0),
+        }
+    }
+}
+
+/// A fully connected network with one hidden layer of sigmoid hidden and output units
+/// ([`Activation`], symmetric by default), trained by online gradient descent with an optional
+/// momentum term.
 ///
 /// Weights are stored row by row: hidden unit `j` has `n_in` input weights followed by its bias
 /// (if biased); output unit `k` has `n_hidden` weights followed by its bias. All buffers are
@@ -187,6 +228,7 @@ pub struct Mlp {
     n_hidden: usize,
     n_out: usize,
     bias: bool,
+    activation: Activation,
     w1: Vec<f64>,
     w2: Vec<f64>,
     dw1: Vec<f64>,
@@ -204,6 +246,7 @@ impl Mlp {
             n_hidden,
             n_out,
             bias,
+            activation: Activation::Symmetric,
             w1: vec![0.0; n_hidden * (n_in + b)],
             w2: vec![0.0; n_out * (n_hidden + b)],
             dw1: vec![0.0; n_hidden * (n_in + b)],
@@ -211,6 +254,17 @@ impl Mlp {
             delta_hidden: vec![0.0; n_hidden],
             delta_out: vec![0.0; n_out],
         }
+    }
+
+    /// The same network with unit function `activation`.
+    pub fn with_activation(mut self, activation: Activation) -> Self {
+        self.activation = activation;
+        self
+    }
+
+    /// The unit function.
+    pub fn activation(&self) -> Activation {
+        self.activation
     }
 
     /// Inputs, hidden units and outputs.
@@ -263,7 +317,7 @@ impl Mlp {
             for (w, xi) in row[..self.n_in].iter().zip(x) {
                 z += w * xi;
             }
-            *h = symmetric_sigmoid(z);
+            *h = self.activation.apply(z);
         }
         let s2 = self.n_hidden + b;
         for (k, o) in out.iter_mut().enumerate().take(self.n_out) {
@@ -272,7 +326,7 @@ impl Mlp {
             for (w, h) in row[..self.n_hidden].iter().zip(hidden.iter()) {
                 z += w * h;
             }
-            *o = symmetric_sigmoid(z);
+            *o = self.activation.apply(z);
         }
     }
 
@@ -281,7 +335,7 @@ impl Mlp {
     fn deltas(&mut self, hidden: &[f64], out: &[f64], d_out: &[f64]) {
         let s2 = self.n_hidden + usize::from(self.bias);
         for ((delta, d), o) in self.delta_out.iter_mut().zip(d_out).zip(out) {
-            *delta = d * symmetric_sigmoid_slope(*o);
+            *delta = d * self.activation.slope(*o);
         }
         for (j, (delta, h)) in self.delta_hidden.iter_mut().zip(hidden).enumerate() {
             let s: f64 = self
@@ -290,7 +344,7 @@ impl Mlp {
                 .enumerate()
                 .map(|(k, dk)| self.w2[k * s2 + j] * dk)
                 .sum();
-            *delta = s * symmetric_sigmoid_slope(*h);
+            *delta = s * self.activation.slope(*h);
         }
     }
 
@@ -426,9 +480,13 @@ mod tests {
     /// gradient of ½ Σ (out − target)², for every weight and bias of both layers.
     #[test]
     fn backprop_matches_finite_differences() {
-        for bias in [true, false] {
+        for (bias, activation) in [
+            (true, Activation::Symmetric),
+            (false, Activation::Symmetric),
+            (true, Activation::Logistic),
+        ] {
             let mut rng = Pcg32::seed_from_u64(3);
-            let mut net = Mlp::new(7, 6, 3, bias);
+            let mut net = Mlp::new(7, 6, 3, bias).with_activation(activation);
             net.randomize(1.0, &mut rng);
             let x = [0.3, -0.7, 1.0, 0.0, 0.25, 0.5, -1.0];
             let target = [0.4, -0.2, 0.9];
@@ -476,7 +534,7 @@ mod tests {
                 let analytic = (b - a) / rate;
                 assert!(
                     (analytic - g).abs() < 1e-6 * (1.0 + g.abs()),
-                    "bias {bias}: analytic {analytic} vs numeric {g}"
+                    "bias {bias}, {activation:?}: analytic {analytic} vs numeric {g}"
                 );
             }
         }

@@ -45,13 +45,19 @@
 //! | value scale | `J = (1 + γ) × critic output` | ours (module `baselines`) |
 //!
 //! The paper reports that direct NDP converges only in some runs: the action network's outputs
-//! saturate at ±1, which stops its learning. This implementation shows the same: with delayed
-//! reward, after 10 000 trials about 80% of the outputs are beyond ±0.99 and the action
-//! network's choice agrees with the critic's best move in only 60-70% of the steps. Measured
-//! (delayed reward, 4 runs x 30 000 trials, mean of the last block / best block of a run):
-//! these defaults 31% / 28-75%; critic fed the outputs (Si's) 13% / 17-58%; learning rates 0.02
-//! 10% / 10-71%; the lab's decaying rates 18% / 9-78%; ε-greedy exploration (2 runs x 20 000)
-//! no better. No run of these reached 90% in a 200-trial block.
+//! saturate at ±1, which stops its learning. This implementation shows the same. With delayed
+//! reward, 10 runs x 60 000 trials (seed 1): 2 of 10 runs reach 90% success in a 200-trial block
+//! (at trials 13 400 and 27 600, and stay near 90-97%); the others level off between 1% and 84%
+//! (mean of the last block over all runs 42%). In a run that does not converge, after 10 000
+//! trials about 80% of the action outputs are beyond ±0.99 and the action network's choice is
+//! the critic's best move in only 60-70% of the steps.
+//!
+//! Alternatives, delayed reward, runs 0-3 of the same seeds x 30 000 trials (mean of the last
+//! block; range of the runs' best blocks): these defaults 31% (28-75%); the critic fed the
+//! action outputs also when it learns (Si's original) 13% (17-58%); both learning rates 0.02
+//! 10% (14-71%); the lab's decaying rates 18% (9-78%); action rate 0.02 14% (6-65%); ε-greedy
+//! exploration with the FALCON schedule (2 runs x 20 000) 25%. None of these runs reached 90%
+//! within 30 000 trials.
 //!
 //! The initial weights are drawn on the first `act`: the action network (hidden layer row by row,
 //! then output layer), then the critic the same way.

@@ -270,9 +270,6 @@ impl<const S: usize, const A: usize, const C: usize> NetPair<S, A, C> {
                 "learning outcomes differ without a near-tie: core {c:?}, reference {r:?}, \
                  pattern {x:?}"
             );
-            if std::env::var("NEAR_TIE_DEBUG").is_ok() {
-                eprintln!("near-tie: {why:?}: core {c:?}, reference {r:?}");
-            }
             self.tally.learn_near_ties += 1;
             adopt(&self.core, &mut self.reference);
         }
