@@ -18,9 +18,16 @@ fn main() {
     } else if target.starts_with("thumbv7em") {
         ("mps2-an386", "f32", 256)
     } else {
-        panic!("falcon-firmware builds for thumbv6m-none-eabi or thumbv7em-none-eabihf, not {target:?}");
+        panic!(
+            "falcon-firmware builds for thumbv6m-none-eabi or thumbv7em-none-eabihf, not {target:?}"
+        );
     };
-    for var in ["FALCON_FW_SCALAR", "FALCON_FW_CAPACITY", "FALCON_FW_SEED", "FALCON_FW_TRIALS"] {
+    for var in [
+        "FALCON_FW_SCALAR",
+        "FALCON_FW_CAPACITY",
+        "FALCON_FW_SEED",
+        "FALCON_FW_TRIALS",
+    ] {
         println!("cargo:rerun-if-env-changed={var}");
     }
     let scalar = env::var("FALCON_FW_SCALAR").unwrap_or_else(|_| scalar.into());
@@ -31,7 +38,8 @@ fn main() {
     };
     let number = |var: &str, default: u64| -> u64 {
         env::var(var).map_or(default, |v| {
-            v.parse().unwrap_or_else(|_| panic!("{var} must be a number, not {v:?}"))
+            v.parse()
+                .unwrap_or_else(|_| panic!("{var} must be a number, not {v:?}"))
         })
     };
     let capacity = number("FALCON_FW_CAPACITY", capacity);

@@ -13,17 +13,19 @@
 #
 # Environment:
 #   FIRMWARE_TIMEOUT=600         seconds per QEMU run
+#   FIRMWARE_TARGET_DIR          cargo target directory of the firmware (default: target/)
 #   FIRMWARE_MIN_SUCCESS=0.85    fail if success_last_block is lower (default: report only)
 #   FIRMWARE_DEFMT=run|build|install
 #                                the defmt variant: run it if defmt-print is installed, else
 #                                build it only (default); `install` runs `cargo install
 #                                defmt-print` first (about 3-5 minutes)
-# Outputs: target/check/ (ELFs, logs, host CSVs), sizes/<target>.size (the size record).
+# Outputs: <target dir>/check/ (ELFs, logs, host CSVs), sizes/<target>.size (the size record).
 set -euo pipefail
 cd "$(dirname "$0")"
 FW=$PWD
 ROOT=$(cd .. && pwd)
-FW_TARGET=${CARGO_TARGET_DIR:-$FW/target}
+# FIRMWARE_TARGET_DIR: where the firmware builds (CI keeps it outside the clone, so it stays warm).
+FW_TARGET=${FIRMWARE_TARGET_DIR:-${CARGO_TARGET_DIR:-$FW/target}}
 OUT=$FW_TARGET/check
 mkdir -p "$OUT"
 start=$(date +%s)
@@ -64,12 +66,18 @@ if [ "$defmt_mode" = install ] && ! command -v defmt-print >/dev/null; then
 fi
 
 # --- builds --------------------------------------------------------------------------------------
+# Source paths end up in the ELF (panic locations): remap the checkout's path so the size record
+# does not depend on where the repository was cloned.
+fw_build() {
+  CARGO_TARGET_DIR=$FW_TARGET CARGO_ENCODED_RUSTFLAGS="--remap-path-prefix=$ROOT=/falcon" \
+    thumb_build "$@"
+}
 for t in "${TARGETS[@]}"; do
   say "building $t (text log)"
-  thumb_build --release --target "$t" --quiet
+  fw_build --release --target "$t" --quiet
   cp "$FW_TARGET/$t/release/falcon-firmware" "$OUT/$t.elf"
   say "building $t (defmt log, $DEFMT_TRIALS trials)"
-  FALCON_FW_TRIALS=$DEFMT_TRIALS thumb_build --release --target "$t" --features defmt --quiet
+  FALCON_FW_TRIALS=$DEFMT_TRIALS fw_build --release --target "$t" --features defmt --quiet
   cp "$FW_TARGET/$t/release/falcon-firmware" "$OUT/$t-defmt.elf"
 done
 # The test profile (optimized) reuses what `cargo test --workspace` built in CI; the results do

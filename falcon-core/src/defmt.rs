@@ -183,6 +183,7 @@ impl Format for LearnOutcome {
             ),
             Self::Overwritten { index } => write!(f, "Overwritten {{ index: {=usize} }}", index),
             Self::Dropped => write!(f, "Dropped"),
+            Self::Merged { index } => write!(f, "Merged {{ index: {=usize} }}", index),
         }
     }
 }
@@ -269,6 +270,7 @@ impl Format for CapacityPolicy {
         match self {
             Self::EvictLowestConfidence => write!(f, "EvictLowestConfidence"),
             Self::RefuseToLearn => write!(f, "RefuseToLearn"),
+            Self::EvictRedundant => write!(f, "EvictRedundant"),
         }
     }
 }

@@ -54,6 +54,8 @@
 //! step (`u32`). For the minefield (18 state values, 5 actions) with `f32`, a node is
 //! 25 · 4 + 4 + 4 = 108 bytes. The rest of the network is a constant: the node count (`u16`),
 //! the converted parameters, the contribution vector, the step clock and four counters. The
+//! capacity policy adds each node's *twin* (its closest compatible node: an index, `u16`, and
+//! an overlap, one `S`; see [`network`]), 6 bytes per node for `f32`. The
 //! agents add their cached state and parameters. The sizes are checked by a test in
 //! `network.rs` (`memory_is_weights_plus_a_constant`) and listed in the README.
 //!
@@ -69,6 +71,12 @@
 //! - Match tracking raises the state vigilance whenever the state channel passed and another
 //!   channel failed (§4 step 4).
 //! - On eviction the new pattern takes the evicted node's slot (index), so other indices stay put.
+//! - When the network is full, the default [`CapacityPolicy::EvictRedundant`] gives up
+//!   redundant knowledge (one node of the closest compatible pair, or merges the pattern into
+//!   its closest compatible node) instead of the lowest-confidence node of §8 item 3
+//!   ([`CapacityPolicy::EvictLowestConfidence`], still available): capped at 64 nodes,
+//!   BQ-FALCON keeps 91% success with delayed reward instead of 61-65% (see [`params`] and
+//!   [`network`]). A network that never fills behaves the same under every policy.
 //! - [`Falcon::end_step`] decays confidences once per sense-act-learn step; both agents learn at
 //!   most once per step, so "per step" and "per learning presentation" (§8 item 1) coincide for
 //!   them. Low-level users call it at the rate they choose.

@@ -33,10 +33,44 @@
 //!
 //! # Capacity (spec §8)
 //!
-//! When the uncommitted node wins and `CAP` nodes are committed, [`CapacityPolicy`] decides:
-//! evict the node of lowest confidence (ties: least recently used, then lowest index; never a
-//! node used in the current step) and reuse its slot, or drop the pattern. The committed count
-//! never exceeds `CAP`. [`LearnOutcome`] reports what happened.
+//! When the uncommitted node wins and `CAP` nodes are committed, [`CapacityPolicy`] decides. The
+//! committed count never exceeds `CAP`, and [`LearnOutcome`] reports what happened.
+//!
+//! - [`CapacityPolicy::EvictRedundant`] (the default) gives up the most redundant piece of
+//!   knowledge. Two nodes, or a node and the pattern, are *compatible* when they code the same
+//!   kind of knowledge: their action templates overlap by at least ρ̄_2 and their reward templates
+//!   by at least ρ̄_3 (the baseline vigilance tests of Eq. 3 for inputs of norm 1, a one-hot
+//!   action and a complement-coded reward (Q, 1 − Q)). Their closeness is the overlap of their
+//!   state templates |w_1 ∧ v_1|. The policy takes the closest compatible pair among the
+//!   committed nodes and the pattern:
+//!   - if the pattern and a node form it, and the node's value w_3,1 (the Q it reads out) is at
+//!     least the pattern's, the pattern is merged into the node by template learning (Eq. 4), as
+//!     a resonance would, and the node then reads out exactly the pattern's value
+//!     ([`LearnOutcome::Merged`]); a pattern of higher value is never merged this way, as the
+//!     first-component readout (min Q) would lose it;
+//!   - otherwise two committed nodes form it: the less confident of them (ties: less recently
+//!     used, then lower index; never a node used in the current step) is evicted, its twin keeps
+//!     coding nearly the same states, action and value, and the pattern takes its slot
+//!     ([`LearnOutcome::Evicted`]);
+//!   - with no compatible pair at all it falls back to the lowest-confidence eviction.
+//! - [`CapacityPolicy::EvictLowestConfidence`] (spec §8 item 3) evicts the node of lowest
+//!   confidence (ties: least recently used, then lowest index; never a node used in the current
+//!   step) and reuses its slot.
+//! - [`CapacityPolicy::RefuseToLearn`] drops the pattern.
+//!
+//! The closest pair is kept up to date incrementally, so a full network pays O(N · dims) per
+//! capacity event, not the O(N² · dims) of a search over all pairs. For each node the network
+//! stores its *twin* (the index of its closest compatible node, a `u16`) and their overlap (one
+//! scalar): 6 bytes per node for `f32`. Learning only shrinks templates (Eq. 4 with fuzzy AND),
+//! so the overlaps and compatibilities of a node that learns can only fall: a stored overlap
+//! stays an upper bound and learning costs nothing extra. At a capacity event the node with the
+//! largest stored overlap is checked against its twin (one pass over the templates); if the
+//! overlap fell, that node's twin is searched again (one pass over the nodes), until the largest
+//! stored overlap is exact. The pattern's pass over the nodes, needed for the merge anyway, also
+//! updates every node the new node becomes the twin of. The result is exactly that of a search
+//! over all pairs (ties: the lowest index, then the lowest twin index), checked in debug builds.
+//! A commit below capacity, a prune, an overwrite or a rebuild from a snapshot marks the twins
+//! unknown; the next capacity event searches them again, once.
 
 use crate::category::Category;
 use crate::field::{ActionSet, Pattern};
@@ -89,6 +123,13 @@ pub enum LearnOutcome {
     },
     /// The network was full and the pattern was not learned.
     Dropped,
+    /// The network was full and [`CapacityPolicy::EvictRedundant`] merged the pattern into node
+    /// `index`, its closest compatible node (template learning, Eq. 4, without the vigilance
+    /// test). The node now reads out the pattern's value.
+    Merged {
+        /// The node.
+        index: usize,
+    },
 }
 
 impl LearnOutcome {
@@ -98,7 +139,8 @@ impl LearnOutcome {
             Self::Resonated { index }
             | Self::Committed { index }
             | Self::Evicted { index, .. }
-            | Self::Overwritten { index } => Some(index),
+            | Self::Overwritten { index }
+            | Self::Merged { index } => Some(index),
             Self::Dropped => None,
         }
     }
@@ -174,6 +216,55 @@ impl<S: Scalar> NetParams<S> {
     }
 }
 
+/// The twin of a node whose twin is not known (see the module docs on capacity).
+const UNKNOWN_TWIN: u16 = u16::MAX;
+
+/// The twin of a node that no other node is compatible with.
+const NO_TWIN: u16 = u16::MAX - 1;
+
+/// The twins of [`CapacityPolicy::EvictRedundant`] (see the module docs): for every committed
+/// node, the index of its closest compatible node and an upper bound of their state overlap,
+/// exact when neither node has learned since it was found.
+#[derive(Debug, Clone)]
+struct Twins<S, const CAP: usize> {
+    partner: [u16; CAP],
+    overlap: [S; CAP],
+    /// Whether the entries describe the current nodes.
+    valid: bool,
+}
+
+impl<S: Scalar, const CAP: usize> Twins<S, CAP> {
+    fn new() -> Self {
+        Self {
+            partner: [UNKNOWN_TWIN; CAP],
+            overlap: [S::ZERO; CAP],
+            valid: false,
+        }
+    }
+
+    /// The twin of node `j` if it is known: `Some(None)` when no node is compatible with it.
+    fn of(&self, j: usize) -> Option<Option<(usize, S)>> {
+        let p = *self.partner.get(j)?;
+        match p {
+            UNKNOWN_TWIN => None,
+            NO_TWIN => Some(None),
+            p => Some(self.overlap.get(j).map(|&o| (usize::from(p), o))),
+        }
+    }
+
+    fn set(&mut self, j: usize, twin: Option<(usize, S)>) {
+        if let (Some(p), Some(o)) = (self.partner.get_mut(j), self.overlap.get_mut(j)) {
+            match twin {
+                Some((t, overlap)) => {
+                    *p = t as u16;
+                    *o = overlap;
+                }
+                None => *p = NO_TWIN,
+            }
+        }
+    }
+}
+
 /// A FALCON network of at most `CAP` committed category nodes over a state field of `STATE`
 /// values and an action field of `ACTION` values (the reward field has two).
 ///
@@ -194,6 +285,7 @@ pub struct Falcon<S: Scalar, const STATE: usize, const ACTION: usize, const CAP:
     contribution: [S; 3],
     clock: u32,
     stats: Stats,
+    twins: Twins<S, CAP>,
 }
 
 impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
@@ -211,12 +303,14 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             )
         };
         const { assert!(ACTION <= 32, "at most 32 actions") };
+        const { assert!(CAP < NO_TWIN as usize, "at most 65533 committed nodes") };
         Self {
             nodes: heapless::Vec::new(),
             params: NetParams::new(config, [STATE, ACTION, 2]),
             contribution: config.params().contribution.map(S::from_f32),
             clock: 0,
             stats: Stats::default(),
+            twins: Twins::new(),
         }
     }
 
@@ -533,6 +627,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             // A perfect state match: |x1 ∧ w1| = |x1|.
             if self.params.overwrite && o[0] >= input_norms[0] {
                 self.write_node(j, pattern);
+                self.twins.valid = false;
                 self.stats.overwrites = self.stats.overwrites.saturating_add(1);
                 return LearnOutcome::Overwritten { index: j };
             }
@@ -583,6 +678,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let before = self.nodes.len();
         self.nodes.retain(|n| n.confidence >= tau);
         let removed = before - self.nodes.len();
+        if removed > 0 {
+            self.twins.valid = false;
+        }
         self.stats.pruned = self.stats.pruned.saturating_add(removed as u32);
         removed
     }
@@ -670,12 +768,19 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let fresh = self.fresh_node(pattern);
         let index = self.nodes.len();
         if self.nodes.push(fresh).is_ok() {
+            self.twins.valid = false;
             return LearnOutcome::Committed { index };
         }
         let victim = match self.params.on_capacity {
             CapacityPolicy::RefuseToLearn => None,
             CapacityPolicy::EvictLowestConfidence => self.eviction_victim(),
+            CapacityPolicy::EvictRedundant => return self.evict_redundant(pattern),
         };
+        self.evict(victim, pattern)
+    }
+
+    /// Writes `pattern` over node `victim`, or drops it if there is none.
+    fn evict(&mut self, victim: Option<usize>, pattern: &Pattern<S, STATE, ACTION>) -> LearnOutcome {
         let Some(index) = victim else {
             self.stats.drops = self.stats.drops.saturating_add(1);
             return LearnOutcome::Dropped;
@@ -683,7 +788,179 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let confidence = self.nodes.get(index).map_or(0.0, |n| n.confidence.to_f32());
         self.write_node(index, pattern);
         self.stats.evictions = self.stats.evictions.saturating_add(1);
+        if self.params.on_capacity == CapacityPolicy::EvictRedundant {
+            self.twins_insert(index);
+        }
         LearnOutcome::Evicted { index, confidence }
+    }
+
+    /// [`CapacityPolicy::EvictRedundant`] (see the module docs).
+    fn evict_redundant(&mut self, pattern: &Pattern<S, STATE, ACTION>) -> LearnOutcome {
+        let absorber = self.closest_absorber(pattern);
+        let pair = self.closest_pair();
+        if CAP <= 256 {
+            debug_assert_eq!(pair, self.closest_pair_by_search(), "twins out of date");
+        }
+        if let Some((j, o)) = absorber {
+            if pair.is_none_or(|(_, _, po)| o >= po) {
+                self.learn_template(j, pattern);
+                return LearnOutcome::Merged { index: j };
+            }
+        }
+        let victim = pair.and_then(|(a, b, _)| self.pair_victim(a, b));
+        match (victim, absorber) {
+            (Some(v), _) => self.evict(Some(v), pattern),
+            // Both nodes of the pair were used in this step.
+            (None, Some((j, _))) => {
+                self.learn_template(j, pattern);
+                LearnOutcome::Merged { index: j }
+            }
+            (None, None) => {
+                let victim = self.eviction_victim();
+                self.evict(victim, pattern)
+            }
+        }
+    }
+
+    /// The overlap of committed nodes `a` and `b` if they are compatible.
+    fn node_overlap(&self, a: usize, b: usize) -> Option<S> {
+        let (na, nb) = (self.nodes.get(a)?, self.nodes.get(b)?);
+        twin_overlap(&self.params.vigilance, (&na.state, &na.action, &na.reward), nb)
+    }
+
+    /// The closest node compatible with `pattern` whose value w_3,1 is at least the pattern's
+    /// (ties: the lowest index), and their overlap.
+    fn closest_absorber(&self, pattern: &Pattern<S, STATE, ACTION>) -> Option<(usize, S)> {
+        let x = (&pattern.state, &pattern.action, &pattern.reward);
+        let mut best: Option<(S, usize)> = None;
+        for (j, node) in self.nodes.iter().enumerate() {
+            if pattern.reward[0] > node.reward[0] {
+                continue;
+            }
+            if let Some(o) = twin_overlap(&self.params.vigilance, x, node) {
+                keep_first_max(&mut best, o, j);
+            }
+        }
+        best.map(|(o, j)| (j, o))
+    }
+
+    /// The closest compatible pair of committed nodes (a, b, overlap): the lowest `a` with the
+    /// largest overlap, then the lowest `b`. Updates the twins on the way (module docs).
+    fn closest_pair(&mut self) -> Option<(usize, usize, S)> {
+        if !self.twins.valid {
+            self.twins.partner = [UNKNOWN_TWIN; CAP];
+            self.twins.valid = true;
+        }
+        // Each node is searched at most once, so this ends after at most 2N + 1 rounds.
+        for _ in 0..=2 * self.nodes.len() {
+            let mut top: Option<(S, usize)> = None;
+            let mut unknown = None;
+            for j in 0..self.nodes.len() {
+                match self.twins.of(j) {
+                    None => {
+                        unknown = Some(j);
+                        break;
+                    }
+                    Some(Some((_, o))) => keep_first_max(&mut top, o, j),
+                    Some(None) => {}
+                }
+            }
+            if let Some(j) = unknown {
+                self.search_twin(j);
+                continue;
+            }
+            let (o, a) = top?;
+            let b = self.twins.of(a).flatten().map(|(b, _)| b)?;
+            if self.node_overlap(a, b) == Some(o) {
+                return Some((a, b, o));
+            }
+            self.search_twin(a);
+        }
+        None
+    }
+
+    /// Searches the twin of node `k` among all the others.
+    fn search_twin(&mut self, k: usize) {
+        let Some(node) = self.nodes.get(k) else {
+            return;
+        };
+        let x = (&node.state, &node.action, &node.reward);
+        let mut best: Option<(S, usize)> = None;
+        for (m, other) in self.nodes.iter().enumerate() {
+            if m != k {
+                if let Some(o) = twin_overlap(&self.params.vigilance, x, other) {
+                    keep_first_max(&mut best, o, m);
+                }
+            }
+        }
+        self.twins.set(k, best.map(|(o, m)| (m, o)));
+    }
+
+    /// Node `v` was just written: searches its twin and makes it the twin of every node it is
+    /// closer to than that node's twin.
+    fn twins_insert(&mut self, v: usize) {
+        let Some(node) = self.nodes.get(v) else {
+            return;
+        };
+        let x = (&node.state, &node.action, &node.reward);
+        let twins = &mut self.twins;
+        let mut best: Option<(S, usize)> = None;
+        for (m, other) in self.nodes.iter().enumerate() {
+            if m == v {
+                continue;
+            }
+            let Some(o) = twin_overlap(&self.params.vigilance, x, other) else {
+                continue;
+            };
+            keep_first_max(&mut best, o, m);
+            let beaten = match twins.of(m) {
+                None => false,
+                Some(None) => true,
+                Some(Some((t, bound))) => o > bound || (o == bound && v < t),
+            };
+            if beaten {
+                twins.set(m, Some((v, o)));
+            }
+        }
+        twins.set(v, best.map(|(o, m)| (m, o)));
+    }
+
+    /// [`Falcon::closest_pair`] by a search over all pairs, to check it.
+    fn closest_pair_by_search(&self) -> Option<(usize, usize, S)> {
+        let mut best: Option<(usize, usize, S)> = None;
+        for a in 0..self.nodes.len() {
+            for b in 0..self.nodes.len() {
+                if a == b {
+                    continue;
+                }
+                if let Some(o) = self.node_overlap(a, b) {
+                    if best.is_none_or(|(_, _, bo)| o > bo) {
+                        best = Some((a, b, o));
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The node of the pair (`a`, `b`) to evict: the less confident, then the less recently
+    /// used, then the lower index; never a node used in the current step.
+    fn pair_victim(&self, a: usize, b: usize) -> Option<usize> {
+        let clock = self.clock;
+        let rank = |j: usize| {
+            self.nodes
+                .get(j)
+                .filter(|n| n.last_used != clock)
+                .map(|n| (n.confidence, n.last_used, j))
+        };
+        match (rank(a), rank(b)) {
+            (Some(x), Some(y)) => {
+                let x_first = x.0 < y.0 || (x.0 == y.0 && (x.1, x.2) < (y.1, y.2));
+                Some(if x_first { x.2 } else { y.2 })
+            }
+            (Some(x), None) | (None, Some(x)) => Some(x.2),
+            (None, None) => None,
+        }
     }
 
     /// The node to evict: lowest confidence, then least recently used, then lowest index; never a
@@ -707,6 +984,18 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         }
         victim.map(|(j, _, _)| j)
     }
+}
+
+/// The state overlap |a_1 ∧ b_1| of two sets of templates if they are compatible (see the
+/// module docs on capacity): their action and reward templates overlap by at least the baseline
+/// vigilance ρ̄_2 and ρ̄_3.
+fn twin_overlap<S: Scalar, const STATE: usize, const ACTION: usize>(
+    rho: &[S; 3],
+    a: (&[S; STATE], &[S; ACTION], &[S; 2]),
+    b: &Category<S, STATE, ACTION>,
+) -> Option<S> {
+    let compatible = S::overlap(a.1, &b.action) >= rho[1] && S::overlap(a.2, &b.reward) >= rho[2];
+    compatible.then(|| S::overlap(a.0, &b.state))
 }
 
 /// Keeps the first (lowest-index) maximum: replaces `slot` only by a strictly larger value.
@@ -979,6 +1268,7 @@ mod tests {
     fn capacity_one_and_two_are_never_exceeded() {
         let mut p = Params::delayed_reward();
         p.vigilance = [0.99, 0.2, 0.5];
+        p.on_capacity = CapacityPolicy::EvictLowestConfidence;
         let config = p.check().unwrap();
         let mut one = Falcon::<f32, 2, 1, 1>::new(&config);
         let mut two = Falcon::<f32, 2, 1, 2>::new(&config);
@@ -1002,6 +1292,7 @@ mod tests {
     fn eviction_takes_lowest_confidence_then_least_recent() {
         let mut p = Params::delayed_reward();
         p.vigilance = [0.99, 0.2, 0.5];
+        p.on_capacity = CapacityPolicy::EvictLowestConfidence;
         let mut net = Falcon::<f32, 2, 1, 3>::new(&p.check().unwrap());
         let gamma = net.contribution();
         let xs: std::vec::Vec<_> = distinct_patterns().collect();
@@ -1019,6 +1310,7 @@ mod tests {
         // Equal confidences: the least recently used goes. Make nodes 0 and 2 equal.
         let mut q = Params::delayed_reward();
         q.vigilance = [0.99, 0.2, 0.5];
+        q.on_capacity = CapacityPolicy::EvictLowestConfidence;
         q.confidence.decay = 0.0;
         let mut net = Falcon::<f32, 2, 1, 2>::new(&q.check().unwrap());
         net.learn(&xs[0], &gamma);
@@ -1041,6 +1333,7 @@ mod tests {
     fn nodes_used_in_the_current_step_are_not_evicted() {
         let mut p = Params::delayed_reward();
         p.vigilance = [0.99, 0.2, 0.5];
+        p.on_capacity = CapacityPolicy::EvictLowestConfidence;
         let mut net = Falcon::<f32, 2, 1, 1>::new(&p.check().unwrap());
         let gamma = net.contribution();
         let xs: std::vec::Vec<_> = distinct_patterns().collect();
@@ -1053,6 +1346,153 @@ mod tests {
             net.learn(&xs[5], &gamma),
             LearnOutcome::Evicted { index: 0, .. }
         ));
+    }
+
+    /// A config whose learning search commits every new state (state vigilance 0.99).
+    fn redundant_config() -> Config {
+        let mut p = Params::delayed_reward();
+        p.vigilance = [0.99, 0.2, 0.5];
+        assert_eq!(p.on_capacity, CapacityPolicy::EvictRedundant, "the default");
+        p.check().unwrap()
+    }
+
+    #[test]
+    fn redundant_eviction_and_merge_on_a_small_example() {
+        let mut net = Falcon::<f32, 2, 2, 3>::new(&redundant_config());
+        let gamma = net.contribution();
+        // Values that f32 holds exactly, so the templates can be compared exactly.
+        let x = |s: f32, a: usize, q: f32| pattern::<2, 2>(&[s, 1.0 - s], a, q);
+        for (s, q) in [(0.125, 0.875), (0.75, 0.875), (0.6875, 0.75)] {
+            assert!(matches!(net.learn(&x(s, 0, q), &gamma), LearnOutcome::Committed { .. }));
+            net.end_step();
+        }
+        // State overlaps: nodes (1, 2) 0.9375, (0, 2) 0.4375, (0, 1) 0.375; all three are
+        // compatible (action 0, reward overlaps ≥ 0.5). A pattern of value 0.9375 is above every
+        // node's value, so it is merged into none: node 1, the less confident of the closest
+        // pair (it is older, so its confidence has decayed more), makes room.
+        let before = net.categories().to_vec();
+        assert!(before[1].confidence() < before[2].confidence());
+        let out = net.learn(&x(0.375, 0, 0.9375), &gamma);
+        assert!(matches!(out, LearnOutcome::Evicted { index: 1, .. }), "{out:?}");
+        assert_eq!(net.categories()[1].state_template(), &[0.375, 0.625]);
+        assert_eq!(net.categories()[0], before[0]);
+        assert_eq!(net.categories()[2], before[2]);
+        assert_eq!(net.stats().evictions, 1);
+        net.end_step();
+        // Now (0, 1) is the closest pair, at 0.125 + 0.625 = 0.75. A pattern of value 0.5 at
+        // 0.75 is closer to node 2 (0.6875 + 0.25 = 0.9375), whose value 0.75 is above it:
+        // merged by fuzzy AND, and node 2 now reads out 0.5.
+        let out = net.learn(&x(0.75, 0, 0.5), &gamma);
+        assert_eq!(out, LearnOutcome::Merged { index: 2 });
+        let merged = &net.categories()[2];
+        assert_eq!(merged.state_template(), &[0.6875, 0.25]);
+        assert_eq!(merged.reward_template(), &[0.5, 0.25]);
+        assert_eq!(net.len(), 3);
+        assert_eq!(net.stats().evictions, 1);
+        net.end_step();
+        // Another action is compatible with no node: the closest pair is still (0, 1), and its
+        // less confident node 0 (node 1 was rewritten later) goes.
+        let out = net.learn(&x(0.25, 1, 0.25), &gamma);
+        assert!(matches!(out, LearnOutcome::Evicted { index: 0, .. }), "{out:?}");
+        assert_eq!(net.categories()[0].action_template(), &[0.0, 1.0]);
+        assert_eq!(net.stats().evictions, 2);
+    }
+
+    #[test]
+    fn redundant_policy_spares_nodes_used_in_the_current_step() {
+        let mut net = Falcon::<f32, 2, 1, 2>::new(&redundant_config());
+        let gamma = net.contribution();
+        let x = |s: f32, q: f32| pattern::<2, 1>(&[s, 1.0 - s], 0, q);
+        net.learn(&x(0.2, 0.5), &gamma);
+        net.learn(&x(0.6, 0.5), &gamma);
+        // Same step: both nodes were just committed and the pattern's value 0.9 is above theirs.
+        assert_eq!(net.learn(&x(0.9, 0.9), &gamma), LearnOutcome::Dropped);
+        // A pattern of lower value can still be merged into the closest node.
+        assert_eq!(net.learn(&x(0.7, 0.3), &gamma), LearnOutcome::Merged { index: 1 });
+        net.end_step();
+        assert!(matches!(net.learn(&x(0.9, 0.9), &gamma), LearnOutcome::Evicted { .. }));
+        assert_eq!(net.len(), 2);
+    }
+
+    /// Random minefield-shaped presentations through a full network: the capacity holds, the
+    /// nodes stay well formed, and the incrementally kept closest pair is always the one a
+    /// search over all pairs finds, also across prunes (which make the twins unknown).
+    fn redundant_policy_stress<S: Scalar>() {
+        let mut p = Params::delayed_reward();
+        p.confidence.prune_threshold = 0.3;
+        p.confidence.decay = 0.01;
+        let mut net = Falcon::<S, 18, 5, 16>::new(&p.check().unwrap());
+        let gamma = net.contribution();
+        let mut seed = 4242u32;
+        let mut next = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / 16_777_216.0
+        };
+        let (mut merged, mut evicted) = (0, 0);
+        for i in 0..3000 {
+            let s = minefield_state([next(), next(), next(), next(), next()], i % 8);
+            let a = (next() * 5.0) as usize % 5;
+            let q = next();
+            let mut action = [0.0; 5];
+            action[a] = 1.0;
+            let x = Pattern::<S, 18, 5>::new(&s, &action, &[q, 1.0 - q], InputPolicy::Reject)
+                .unwrap();
+            match net.learn(&x, &gamma) {
+                LearnOutcome::Merged { .. } => merged += 1,
+                LearnOutcome::Evicted { .. } => evicted += 1,
+                _ => {}
+            }
+            if net.len() == 16 {
+                assert_eq!(net.closest_pair(), net.closest_pair_by_search());
+            }
+            assert!(net.len() <= 16);
+            assert!(net.categories().iter().all(Category::is_well_formed));
+            net.end_step();
+            if i % 700 == 699 {
+                net.prune();
+            }
+        }
+        assert!(merged > 20 && evicted > 100, "{merged} merges, {evicted} evictions");
+        assert!(net.stats().pruned > 0);
+    }
+
+    #[test]
+    fn redundant_policy_keeps_capacity_and_its_twins_exact() {
+        redundant_policy_stress::<f32>();
+        #[cfg(feature = "fixed")]
+        redundant_policy_stress::<fixed::types::I16F16>();
+    }
+
+    #[test]
+    fn policies_do_not_matter_before_the_network_is_full() {
+        let policies = [
+            CapacityPolicy::EvictRedundant,
+            CapacityPolicy::EvictLowestConfidence,
+            CapacityPolicy::RefuseToLearn,
+        ];
+        let nets: std::vec::Vec<_> = policies
+            .iter()
+            .map(|&policy| {
+                let mut p = Params::delayed_reward();
+                p.on_capacity = policy;
+                let mut net = Falcon::<f32, 18, 5, 512>::new(&p.check().unwrap());
+                let gamma = net.contribution();
+                let mut seed = 7u32;
+                let mut next = || {
+                    seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                    (seed >> 8) as f32 / 16_777_216.0
+                };
+                for i in 0..400 {
+                    let s = minefield_state([next(), next(), next(), next(), next()], i % 8);
+                    net.learn(&pattern::<18, 5>(&s, i % 5, next()), &gamma);
+                    net.end_step();
+                }
+                assert!(net.len() < 512);
+                net
+            })
+            .collect();
+        assert_eq!(nets[0].categories(), nets[1].categories());
+        assert_eq!(nets[0].categories(), nets[2].categories());
     }
 
     #[test]
@@ -1148,7 +1588,8 @@ mod tests {
         // One minefield node: 25 template values, 3 inverse choice denominators, the one-hot
         // action index (1 byte, padded to 4), a confidence and a last-used step.
         assert_eq!(size_of::<Category<f32, 18, 5>>(), 25 * 4 + 3 * 4 + 4 + 4 + 4);
-        let per_node = size_of::<Category<f32, 18, 5>>();
+        // Plus the twin of the capacity policy: an index (u16) and an overlap (one scalar).
+        let per_node = size_of::<Category<f32, 18, 5>>() + 2 + 4;
         let n64 = size_of::<Falcon<f32, 18, 5, 64>>();
         let n256 = size_of::<Falcon<f32, 18, 5, 256>>();
         assert_eq!(n256 - n64, 192 * per_node);

@@ -89,17 +89,54 @@ pub enum Exploration {
 }
 
 /// What happens when a new category must be committed and the network is full (spec §8).
+///
+/// A policy acts only when the network is full, so a network that never fills (the paper's
+/// experiments) behaves the same under every policy. The policies are described in the
+/// [`crate::network`] module docs.
+///
+/// # Why the default is not the spec's lowest-confidence eviction
+///
+/// With delayed reward an unconstrained TD-FALCON network grows to 660-980 nodes in 3000 trials
+/// (spec §12). Capped at 64 or 128 nodes, the lowest-confidence eviction of spec §8 loses much
+/// of what it learned (BQ-FALCON, delayed reward, 10 runs x 3 seeds, `f32`, success in trials
+/// 2801-3000: 64.9% at capacity 64, 80.6% at 128, against 96% unconstrained). What it evicts
+/// are mostly the nodes of high value a success has just created: new nodes start at
+/// confidence c_0 = 0.5, below the nodes reinforced by many resonances, and a point node
+/// rarely wins the competition against the general boxes around it, so it is not reinforced
+/// before the next eviction takes it (70% of the evicted nodes never resonated once). The
+/// knowledge of how to reach the target never settles.
+///
+/// [`CapacityPolicy::EvictRedundant`] instead gives up the knowledge that is coded twice: it
+/// evicts one node of the closest compatible pair (same action, values within the reward
+/// vigilance, the largest state overlap), whose twin still covers nearly the same states, or
+/// merges the pattern into its closest compatible node when that loses nothing of the pattern's
+/// value. Measured with the same protocol: 90.9% at capacity 64 and 95.0% at 128 (`f32`),
+/// 91.3% and 94.5% (`I16F16`). The other variants measured (least recently used, other
+/// confidence decays, protection of young nodes, merging the closest pair by fuzzy AND,
+/// merging the pattern into its first compatible node, and their combinations) are in the
+/// capacity report of `host-sim capacity-sweep`'s documentation (`host-sim/src/sweep.rs`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum CapacityPolicy {
-    /// Replace the committed node of lowest confidence (ties: least recently used, then lowest
-    /// index; never a node used in the current step). The default.
+    /// Evict the redundant: the less confident node of the closest compatible pair of
+    /// committed nodes, or merge the pattern into its closest compatible node when that pair
+    /// is closer and the node's value is at least the pattern's (see [`crate::network`]). The
+    /// default.
     #[default]
+    EvictRedundant,
+    /// Replace the committed node of lowest confidence (ties: least recently used, then lowest
+    /// index; never a node used in the current step): spec §8 item 3.
     EvictLowestConfidence,
     /// Learn nothing: the pattern is dropped (the reference code's behaviour).
     RefuseToLearn,
 }
 
 /// Node confidence (spec §8): the usage signal behind eviction and pruning.
+///
+/// Confidence decides which node [`CapacityPolicy::EvictLowestConfidence`] evicts and, under
+/// [`CapacityPolicy::EvictRedundant`], which node of the closest pair goes. It has no other
+/// effect on a TD-FALCON network, so these values change nothing while the network is not full.
+/// With the lowest-confidence eviction at capacity 64 (BQ, delayed reward, 30 runs, trials
+/// 2801-3000) a decay of 0.005 gave 52.3% success, the spec's 0.0005 64.9%, 0.00005 75.8%.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ConfidenceParams {
     /// c_0, the confidence of a newly committed node (0.5).
@@ -232,7 +269,7 @@ impl Params {
             match_tracking: 0.001,
             overwrite_on_perfect_state_match: false,
             confidence: ConfidenceParams::SPEC,
-            on_capacity: CapacityPolicy::EvictLowestConfidence,
+            on_capacity: CapacityPolicy::EvictRedundant,
             input_policy: InputPolicy::Reject,
             td: TdParams {
                 rule: TdRule::BoundedQLearning,

@@ -132,7 +132,7 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
     /// The L1 norm `|x|` of a vector of non-negative values.
     #[inline]
     fn norm(values: &[Self]) -> Self {
-        values.iter().fold(Self::ZERO, |acc, &v| acc.sat_add(v))
+        Self::lane_sum(values.len(), |i| values[i])
     }
 
     /// The overlap `|x ∧ w|` of two vectors.
@@ -146,18 +146,29 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
         debug_assert_eq!(x.len(), w.len());
         let n = x.len().min(w.len());
         let (x, w) = (&x[..n], &w[..n]);
+        Self::lane_sum(n, |i| x[i].fuzzy_and(w[i]))
+    }
+
+    /// The sum of `term(0) .. term(n - 1)` in the four-lane order of [`Scalar::overlap`].
+    ///
+    /// [`Scalar::norm`] and [`Scalar::overlap`] share this order on purpose: for a template
+    /// that contains the input (`w ≥ x`, so `x ∧ w = x` term by term) the two sums then add
+    /// the same terms in the same order and are equal, so the match `|x ∧ w| / |x|` is exactly
+    /// 1 and a stored pattern resonates with its own node even at vigilance 1.
+    #[inline(always)]
+    fn lane_sum(n: usize, term: impl Fn(usize) -> Self) -> Self {
         let mut l = [Self::ZERO; 4];
         let mut i = 0;
         while i + 4 <= n {
-            l[0] = l[0].sat_add(x[i].fuzzy_and(w[i]));
-            l[1] = l[1].sat_add(x[i + 1].fuzzy_and(w[i + 1]));
-            l[2] = l[2].sat_add(x[i + 2].fuzzy_and(w[i + 2]));
-            l[3] = l[3].sat_add(x[i + 3].fuzzy_and(w[i + 3]));
+            l[0] = l[0].sat_add(term(i));
+            l[1] = l[1].sat_add(term(i + 1));
+            l[2] = l[2].sat_add(term(i + 2));
+            l[3] = l[3].sat_add(term(i + 3));
             i += 4;
         }
         let mut k = 0;
         while i < n {
-            l[k] = l[k].sat_add(x[i].fuzzy_and(w[i]));
+            l[k] = l[k].sat_add(term(i));
             i += 1;
             k += 1;
         }

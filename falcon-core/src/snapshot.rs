@@ -60,13 +60,14 @@
 //! `prediction_vigilance` (5 × `[f32; 3]`); `match_tracking` `f32`;
 //! `overwrite_on_perfect_state_match` `bool`; the confidence `initial`, `reinforce`,
 //! `penalize`, `decay`, `prune_threshold` (5 × `f32`); `on_capacity` (enum: 0
-//! `EvictLowestConfidence`, 1 `RefuseToLearn`); `input_policy` (0 `Reject`, 1 `Clamp`); the TD
-//! `rule` (0 `QLearning`, 1 `BoundedQLearning`, 2 `Sarsa`, 3 `BoundedSarsa`), `learning_rate`,
-//! `discount`, `initial_q` (3 × `f32`), `readout` (0 `FirstComponent`, 1 `Ratio`, 2
-//! `Centroid`), `success_value`, `failure_value` (2 × `f32`), `sarsa` (0 `OnPolicy`, 1
-//! `Independent`), `immediate_reward_as_q` `bool`; `exploration` (0 `EpsilonGreedy` followed by
-//! `start`, `decay`, `min` as `f32`, 1 `Greedy`, 2 `Softmax` followed by `temperature`); the
-//! reactive `contribution` `[f32; 3]`, `learn_on_terminal_only` and `random_ties` (2 × `bool`).
+//! `EvictLowestConfidence`, 1 `RefuseToLearn`, 2 `EvictRedundant`); `input_policy` (0
+//! `Reject`, 1 `Clamp`); the TD `rule` (0 `QLearning`, 1 `BoundedQLearning`, 2 `Sarsa`, 3
+//! `BoundedSarsa`), `learning_rate`, `discount`, `initial_q` (3 × `f32`), `readout` (0
+//! `FirstComponent`, 1 `Ratio`, 2 `Centroid`), `success_value`, `failure_value` (2 × `f32`),
+//! `sarsa` (0 `OnPolicy`, 1 `Independent`), `immediate_reward_as_q` `bool`; `exploration` (0
+//! `EpsilonGreedy` followed by `start`, `decay`, `min` as `f32`, 1 `Greedy`, 2 `Softmax`
+//! followed by `temperature`); the reactive `contribution` `[f32; 3]`,
+//! `learn_on_terminal_only` and `random_ties` (2 × `bool`).
 //!
 //! The parameters are the ones the object computes with, converted back to `f32`: for `f32`
 //! they are the values it was built with; for `I16F16` they are the rounded fixed-point values
@@ -109,9 +110,12 @@
 //!
 //! The format is pinned by golden-byte tests (`falcon-core/tests/golden/`). Any change to the
 //! bytes written for the same object (a field added, removed or reordered, an enum tag
-//! renumbered, an encoding changed, a new [`Params`] field or enum variant) needs a new
-//! [`FORMAT_VERSION`] and new golden files; a build reads only the versions it knows and rejects
-//! others with [`SnapshotError::UnsupportedVersion`]. The conversions in this module destructure
+//! renumbered, an encoding changed, a new [`Params`] field) needs a new [`FORMAT_VERSION`] and
+//! new golden files; a build reads only the versions it knows and rejects others with
+//! [`SnapshotError::UnsupportedVersion`]. A new enum variant may keep the version if it takes
+//! the next unused tag: every existing snapshot reads as before, and an older build refuses a
+//! snapshot that uses the new tag as [`SnapshotError::Malformed`] (`EvictRedundant`, tag 2 of
+//! the capacity policy, was added this way). The conversions in this module destructure
 //! [`Params`] and match its enums exhaustively, so such a change does not compile until it has
 //! been given an encoding.
 //!
@@ -224,6 +228,7 @@ impl fmt::Display for SnapshotKind {
 
 /// The number type of a saved network.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum ScalarKind {
     /// `f32`.
     F32,
@@ -483,9 +488,30 @@ pub fn inspect(bytes: &[u8]) -> Result<SnapshotInfo, SnapshotError> {
 // ---------------------------------------------------------------------------------------------
 
 /// CRC-32/ISO-HDLC (reflected polynomial 0xEDB88320, initial value and final XOR 0xFFFFFFFF),
-/// bitwise: no table in flash.
+/// four bits at a time from a 16-entry table (64 bytes of flash).
 #[derive(Debug, Clone, Copy)]
 struct Crc32(u32);
+
+/// The CRC of each nibble value, computed at compile time.
+const CRC_NIBBLES: [u32; 16] = {
+    let mut table = [0u32; 16];
+    let mut n = 0;
+    while n < 16 {
+        let mut crc = n as u32;
+        let mut bit = 0;
+        while bit < 4 {
+            crc = if crc & 1 == 1 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+            bit += 1;
+        }
+        table[n] = crc;
+        n += 1;
+    }
+    table
+};
 
 impl Crc32 {
     const fn new() -> Self {
@@ -493,13 +519,10 @@ impl Crc32 {
     }
 
     fn update(&mut self, bytes: &[u8]) {
+        let nibble = |crc: u32| (crc >> 4) ^ CRC_NIBBLES[(crc & 0xF) as usize];
         let mut crc = self.0;
         for &b in bytes {
-            crc ^= u32::from(b);
-            for _ in 0..8 {
-                let mask = (crc & 1).wrapping_neg();
-                crc = (crc >> 1) ^ (0xEDB8_8320 & mask);
-            }
+            crc = nibble(nibble(crc ^ u32::from(b)));
         }
         self.0 = crc;
     }
@@ -552,6 +575,7 @@ struct TdTail {
 enum CapacityWire {
     EvictLowestConfidence,
     RefuseToLearn,
+    EvictRedundant,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -667,6 +691,7 @@ impl From<&Params> for ParamsWire {
             on_capacity: match on_capacity {
                 CapacityPolicy::EvictLowestConfidence => CapacityWire::EvictLowestConfidence,
                 CapacityPolicy::RefuseToLearn => CapacityWire::RefuseToLearn,
+                CapacityPolicy::EvictRedundant => CapacityWire::EvictRedundant,
             },
             input_policy: match input_policy {
                 InputPolicy::Reject => InputPolicyWire::Reject,
@@ -728,6 +753,7 @@ impl From<ParamsWire> for Params {
             on_capacity: match w.on_capacity {
                 CapacityWire::EvictLowestConfidence => CapacityPolicy::EvictLowestConfidence,
                 CapacityWire::RefuseToLearn => CapacityPolicy::RefuseToLearn,
+                CapacityWire::EvictRedundant => CapacityPolicy::EvictRedundant,
             },
             input_policy: match w.input_policy {
                 InputPolicyWire::Reject => InputPolicy::Reject,
@@ -1223,6 +1249,11 @@ impl Parsed<'_> {
         let net = Falcon::from_parts(&self.config, nodes, self.info.clock, self.stats);
         // Cannot differ: the same bytes passed `check_nodes`.
         if net.len() == self.info.nodes {
+            // Parameters valid as `f32` can round to invalid ones in `S` (I16F16: a choice
+            // parameter or learning rate below 2⁻¹⁷ becomes 0). `save` refuses such a network,
+            // so `load` does too, rather than build one that runs with them (found by the
+            // `snapshot_decode` fuzz target).
+            net.parts().check()?;
             Ok(net)
         } else {
             Err(SnapshotError::Malformed {
@@ -1597,8 +1628,8 @@ mod tests {
             F(0.2), F(0.2), F(0.5), F(0.0), F(0.0), F(0.0),
             // match tracking, overwrite, confidence (c0, η, ζ, δ, τ)
             F(0.001), B(0), F(0.5), F(0.5), F(0.2), F(0.0005), F(0.01),
-            // capacity policy, input policy
-            B(0), B(0),
+            // capacity policy (2: EvictRedundant, the default), input policy
+            B(2), B(0),
             // TD rule (BQ), α, γ, Q0, readout, success and failure values, SARSA mode, Q = r
             B(1), F(0.5), F(0.9), F(0.5), B(0), F(1.0), F(0.0), B(0), B(0),
             // exploration: ε-greedy (start, decay, min)
@@ -1633,6 +1664,8 @@ mod tests {
 
     fn golden_params() -> Params {
         let mut p = Params::delayed_reward();
+        // The golden files were written when the spec's eviction was the default.
+        p.on_capacity = CapacityPolicy::EvictLowestConfidence;
         p.exploration = Exploration::EpsilonGreedy {
             start: 0.5,
             decay: 0.05,
@@ -1651,7 +1684,10 @@ mod tests {
     }
 
     fn golden_r_f32() -> RFalcon<f32, 4, 3, 8> {
-        let mut agent = RFalcon::<f32, 4, 3, 8>::new(&Params::immediate_reward().check().unwrap());
+        let mut p = Params::immediate_reward();
+        // The golden files were written when the spec's eviction was the default.
+        p.on_capacity = CapacityPolicy::EvictLowestConfidence;
+        let mut agent = RFalcon::<f32, 4, 3, 8>::new(&p.check().unwrap());
         let mut rng = Pcg32::seed_from_u64(7);
         for trial in 0..12 {
             agent.begin_trial(0.2).unwrap();
@@ -2118,6 +2154,7 @@ mod tests {
     fn network_counters_survive() {
         let mut p = Params::delayed_reward();
         p.vigilance = [0.99, 0.2, 0.5];
+        p.on_capacity = CapacityPolicy::EvictLowestConfidence;
         let mut net = Falcon::<f32, 2, 1, 2>::new(&p.check().unwrap());
         let gamma = net.contribution();
         for i in 0..6 {

@@ -163,10 +163,15 @@ fn main() -> ! {
             let nodes = agent.network().len() as u64;
             node_steps += nodes;
             block.node_steps += nodes;
-            let (action, t_act) = meter.time(|| agent.act(&observation.state, valid(&observation), &mut rng));
-            let Ok(action) = action else { fail("act rejected the observation") };
+            let (action, t_act) =
+                meter.time(|| agent.act(&observation.state, valid(&observation), &mut rng));
+            let Ok(action) = action else {
+                fail("act rejected the observation")
+            };
             let (step, t_env) = meter.time(|| env.step(action));
-            let Ok(step) = step else { fail("the agent chose an invalid action") };
+            let Ok(step) = step else {
+                fail("the agent chose an invalid action")
+            };
             let obs = &step.observation;
             let next = match step.outcome {
                 Some(Outcome::Target) => Next::Success,
@@ -184,9 +189,9 @@ fn main() -> ! {
             if learned.is_err() {
                 fail("learn rejected the step");
             }
-            let t_agent = u64::from(t_act) + u64::from(t_learn);
+            let t_agent = t_act + t_learn;
             agent_ticks += t_agent;
-            env_ticks += u64::from(t_env);
+            env_ticks += t_env;
             block.agent_ticks += t_agent;
             steps += 1;
             observation = step.observation;
@@ -226,12 +231,13 @@ fn main() -> ! {
         }
     }
 
-    if !meter.in_range() {
-        fail("a measured step came close to the 24-bit SysTick range: lower -icount shift");
-    }
-    let last_trials = if TRIALS % BLOCK == 0 { BLOCK } else { TRIALS % BLOCK };
+    let last_trials = if TRIALS.is_multiple_of(BLOCK) {
+        BLOCK
+    } else {
+        TRIALS % BLOCK
+    };
     say!(
-        "result target={} scalar={} capacity={} trials={} last_block_success={} last_block_trials={} steps={} node_steps={} agent_insns={} env_insns={} last_block_steps={} last_block_node_steps={} last_block_agent_insns={} max_region_ticks={} stack_peak_bytes={}",
+        "result target={} scalar={} capacity={} trials={} last_block_success={} last_block_trials={} steps={} node_steps={} agent_insns={} env_insns={} last_block_steps={} last_block_node_steps={} last_block_agent_insns={} max_region_insns={} stack_peak_bytes={}",
         TARGET,
         SCALAR_NAME,
         CAPACITY,
@@ -245,7 +251,7 @@ fn main() -> ! {
         last.steps,
         last.node_steps,
         meter.insns(last.agent_ticks),
-        meter.max_ticks(),
+        meter.max_insns(),
         stack_peak()
     );
     debug::exit(debug::EXIT_SUCCESS);

@@ -253,6 +253,29 @@ fn confidence_near_tie<const ST: usize, const AC: usize, const C: usize>(
             .any(|n| (f64::from(n.confidence()) - tau).abs() <= tol)
 }
 
+/// Whether a decision of [`falcon_core::CapacityPolicy::EvictRedundant`] is a near-tie when the
+/// pattern's value `q` and the reward templates are known to within `tol` only (the agent-level
+/// stream): merging needs the pattern's value not above the node's (`q` against w₁), and
+/// compatibility needs a reward overlap of at least ρ₃ (pattern with node, node with node).
+fn redundant_near_tie<const ST: usize, const AC: usize, const C: usize>(
+    net: &Falcon<f32, ST, AC, C>,
+    params: &Params,
+    q: f64,
+    tol: f64,
+) -> bool {
+    let rho = f64::from(params.vigilance[2]);
+    let r = [q, 1.0 - q];
+    let nodes = net.categories();
+    let reward = |j: usize| nodes[j].reward_template().map(f64::from);
+    let ov = |a: [f64; 2], b: [f64; 2]| a[0].min(b[0]) + a[1].min(b[1]);
+    (0..nodes.len()).any(|j| {
+        let w = reward(j);
+        (q - w[0]).abs() <= tol
+            || (ov(r, w) - rho).abs() <= 2.0 * tol
+            || (0..nodes.len()).any(|k| k != j && (ov(reward(k), w) - rho).abs() <= 2.0 * tol)
+    })
+}
+
 /// Converts a fixed-point template to `f32` (exact).
 fn wide<const N: usize>(v: &[Fixed; N]) -> [f32; N] {
     v.map(|x| x.to_f32())
@@ -408,8 +431,17 @@ pub fn run_network(config: &Config, ops: &[NetOp]) {
                         let m = search_margin(&before, params, &exact, &search);
                         let evicting = matches!(
                             (of, ox),
-                            (LearnOutcome::Evicted { .. } | LearnOutcome::Dropped, _)
-                                | (_, LearnOutcome::Evicted { .. } | LearnOutcome::Dropped)
+                            (
+                                LearnOutcome::Evicted { .. }
+                                    | LearnOutcome::Dropped
+                                    | LearnOutcome::Merged { .. },
+                                _
+                            ) | (
+                                _,
+                                LearnOutcome::Evicted { .. }
+                                    | LearnOutcome::Dropped
+                                    | LearnOutcome::Merged { .. }
+                            )
                         );
                         assert!(
                             m <= 1.0 || evicting && confidence_near_tie(&before, params, conf_tol),
@@ -580,11 +612,38 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
             let m = search_margin(before, params, &Exact::new(&pattern), &search);
             let evicting = matches!(
                 (repf.outcome, repx.outcome),
-                (LearnOutcome::Evicted { .. } | LearnOutcome::Dropped, _)
-                    | (_, LearnOutcome::Evicted { .. } | LearnOutcome::Dropped)
+                (
+                    LearnOutcome::Evicted { .. }
+                        | LearnOutcome::Dropped
+                        | LearnOutcome::Merged { .. },
+                    _
+                ) | (
+                    _,
+                    LearnOutcome::Evicted { .. }
+                        | LearnOutcome::Dropped
+                        | LearnOutcome::Merged { .. }
+                )
             );
+            let redundant = evicting
+                && params.on_capacity == falcon_core::CapacityPolicy::EvictRedundant
+                && redundant_near_tie(
+                    before,
+                    params,
+                    f64::from(repf.q_new),
+                    dq_new + reward_diff + DELTA,
+                );
+            if std::env::var_os("DIFF_DEBUG").is_some() {
+                eprintln!(
+                    "near-tie: {:?} vs {:?}, margin {m}, q_new {} vs {}, nodes {:?}",
+                    repf.outcome,
+                    repx.outcome,
+                    repf.q_new,
+                    repx.q_new,
+                    before.categories()
+                );
+            }
             assert!(
-                m <= 1.0 || evicting && confidence_near_tie(before, params, conf_tol),
+                m <= 1.0 || redundant || evicting && confidence_near_tie(before, params, conf_tol),
                 "TD learn: {:?} (f32) vs {:?} (I16F16), margin {m}",
                 repf.outcome,
                 repx.outcome

@@ -60,6 +60,12 @@ pub fn check_outcome(outcome: &LearnOutcome, before: usize, after: usize, cap: u
                 "{outcome:?}: {before} -> {after}"
             );
         }
+        LearnOutcome::Merged { index } => {
+            assert!(
+                before == cap && after == cap && index < cap,
+                "{outcome:?}: {before} -> {after}"
+            );
+        }
         LearnOutcome::Committed { index } => {
             assert!(
                 index == before && after == before + 1 && after <= cap,

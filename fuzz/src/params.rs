@@ -98,11 +98,11 @@ fn params(u: &mut Unstructured<'_>, wild: bool) -> Result<Params> {
             }
             22 => td.immediate_reward_as_q = field & 0x40 != 0,
             23 | 24 => {
-                p.on_capacity = if field & 0x40 == 0 {
-                    CapacityPolicy::EvictLowestConfidence
-                } else {
-                    CapacityPolicy::RefuseToLearn
-                }
+                p.on_capacity = [
+                    CapacityPolicy::EvictRedundant,
+                    CapacityPolicy::EvictLowestConfidence,
+                    CapacityPolicy::RefuseToLearn,
+                ][usize::from(field / 40) % 3]
             }
             25 | 26 => {
                 p.input_policy = if field & 0x40 == 0 {

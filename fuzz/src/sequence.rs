@@ -10,8 +10,8 @@
 
 use arbitrary::Arbitrary;
 use falcon_core::{
-    ActionSet, Channel, Config, Error, Falcon, InputError, InputPolicy, Next, Pattern, RFalcon,
-    Scalar, SnapshotError, TdFalcon,
+    ActionSet, Channel, Config, Error, Falcon, InputError, InputPolicy, LearnOutcome, Next,
+    Pattern, RFalcon, Scalar, SnapshotError, TdFalcon,
 };
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
@@ -96,7 +96,8 @@ pub enum NetOp {
 pub type SnapshotBytes = Result<Vec<u8>, SnapshotError>;
 
 /// `save` must succeed, except that a fixed-point object whose parameters round to invalid
-/// values refuses (documented: [`SnapshotError::InvalidParams`]).
+/// values refuses (documented: [`SnapshotError::InvalidParams`]; such an object can be built
+/// from a `Config` valid in `f32`, but not loaded).
 #[track_caller]
 pub fn check_save<S: Scalar>(result: &SnapshotBytes) {
     match result {
@@ -481,6 +482,20 @@ pub fn run_network<S: Scalar, const CAP: usize>(config: &Config, ops: &[NetOp]) 
                 if let Some(p) = pattern(s, a, r) {
                     let out = net.learn(&p, &gamma);
                     check_outcome(&out, len, net.len(), CAP);
+                    // A node that holds the pattern matches it perfectly on every channel
+                    // (|x ∧ w| = |x|, exactly), so the same pattern again resonates: whatever
+                    // the search visits first, that node passes every vigilance ≤ 1.
+                    if let LearnOutcome::Committed { .. } = out {
+                        let mut again = net.clone();
+                        let out = again.learn(&p, &gamma);
+                        assert!(
+                            matches!(
+                                out,
+                                LearnOutcome::Resonated { .. } | LearnOutcome::Overwritten { .. }
+                            ),
+                            "a just-committed pattern presented again gave {out:?}: {p:?}"
+                        );
+                    }
                 }
             }
             NetOp::EndStep => net.end_step(),

@@ -8,7 +8,6 @@ use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 
 use crate::invariants::{check_network, check_outcome, check_unit};
-use crate::sequence::check_save;
 
 /// CRC-32/ISO-HDLC, bitwise (independent of the core's implementation).
 pub fn crc32(bytes: &[u8]) -> u32 {
@@ -211,15 +210,16 @@ pub fn check_decode<T: Decoded, S: Scalar>(bytes: &[u8]) {
     assert_eq!(info.scalar.name(), S::NAME);
     assert_eq!(info.len, bytes.len());
     obj.check(&info);
-    let saved = obj.save_vec();
-    check_save::<S>(&saved);
-    if let Ok(saved) = saved {
-        let again = T::load(&saved).unwrap_or_else(|e| panic!("a re-saved snapshot fails: {e:?}"));
-        assert_eq!(
-            again.save_vec().as_ref(),
-            Ok(&saved),
-            "save-load-save differs"
-        );
-    }
+    // Whatever loads saves again (`load` refuses parameters that `save` would), to bytes that
+    // load and save to the same bytes.
+    let saved = obj
+        .save_vec()
+        .unwrap_or_else(|e| panic!("a loaded object does not save: {e:?}"));
+    let again = T::load(&saved).unwrap_or_else(|e| panic!("a re-saved snapshot fails: {e:?}"));
+    assert_eq!(
+        again.save_vec().as_ref(),
+        Ok(&saved),
+        "save-load-save differs"
+    );
     obj.exercise();
 }

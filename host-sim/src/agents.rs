@@ -5,7 +5,9 @@
 //! menu of compiled capacities ([`CAPACITIES`]); [`build`] turns an [`AgentSpec`] into a boxed
 //! learner of the right type.
 
-use falcon_core::{ActionSet, Config, Next, Params, RFalcon, Scalar, TdFalcon, TdRule};
+use falcon_core::{
+    ActionSet, Config, LearnOutcome, Next, Params, RFalcon, Scalar, TdFalcon, TdRule,
+};
 use fixed::types::I16F16;
 use minefield::{ACTIONS, Observation, Outcome, STATE_DIM, Step};
 use rand_pcg::Pcg32;
@@ -114,6 +116,8 @@ pub struct LearnerStats {
     pub drops: u32,
     /// Bounded-rule clamp events so far.
     pub clamps: u32,
+    /// Patterns merged into a node by the capacity policy so far.
+    pub merges: u32,
 }
 
 /// A minefield learner, one step at a time.
@@ -154,16 +158,18 @@ pub fn build(spec: &AgentSpec) -> Option<Box<dyn Learner>> {
 
 fn build_with<S: Scalar + Send + 'static, const CAP: usize>(spec: &AgentSpec) -> Box<dyn Learner> {
     match spec.kind.td_rule() {
-        None => Box::new(Reactive(Box::new(
-            RFalcon::<S, STATE_DIM, ACTIONS, CAP>::new(&spec.config),
-        ))),
+        None => Box::new(Reactive(
+            Box::new(RFalcon::<S, STATE_DIM, ACTIONS, CAP>::new(&spec.config)),
+            0,
+        )),
         Some(rule) => {
             let mut params: Params = *spec.config.params();
             params.td.rule = rule;
             let config = params.check().expect("the rule does not affect validity");
-            Box::new(Td(Box::new(TdFalcon::<S, STATE_DIM, ACTIONS, CAP>::new(
-                &config,
-            ))))
+            Box::new(Td(
+                Box::new(TdFalcon::<S, STATE_DIM, ACTIONS, CAP>::new(&config)),
+                0,
+            ))
         }
     }
 }
@@ -172,7 +178,8 @@ fn valid(observation: &Observation) -> ActionSet {
     ActionSet::from_mask(u32::from(observation.valid))
 }
 
-struct Td<S: Scalar, const CAP: usize>(Box<TdFalcon<S, STATE_DIM, ACTIONS, CAP>>);
+/// A TD-FALCON agent and the number of patterns its capacity policy merged.
+struct Td<S: Scalar, const CAP: usize>(Box<TdFalcon<S, STATE_DIM, ACTIONS, CAP>>, u32);
 
 impl<S: Scalar + Send, const CAP: usize> Learner for Td<S, CAP> {
     fn begin_trial(&mut self, _start_reward: f32) {}
@@ -197,9 +204,13 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Td<S, CAP> {
                 valid: valid(obs),
             },
         };
-        self.0
+        let report = self
+            .0
             .learn(step.reward, next, rng)
             .expect("the minefield gives valid input");
+        if let LearnOutcome::Merged { .. } = report.outcome {
+            self.1 = self.1.saturating_add(1);
+        }
     }
 
     fn end_trial(&mut self) {
@@ -213,6 +224,7 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Td<S, CAP> {
             evictions: net.stats().evictions,
             drops: net.stats().drops,
             clamps: self.0.stats().clamps,
+            merges: self.1,
         }
     }
 
@@ -224,7 +236,8 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Td<S, CAP> {
     }
 }
 
-struct Reactive<S: Scalar, const CAP: usize>(Box<RFalcon<S, STATE_DIM, ACTIONS, CAP>>);
+/// An R-FALCON agent and the number of patterns its capacity policy merged.
+struct Reactive<S: Scalar, const CAP: usize>(Box<RFalcon<S, STATE_DIM, ACTIONS, CAP>>, u32);
 
 impl<S: Scalar + Send, const CAP: usize> Learner for Reactive<S, CAP> {
     fn begin_trial(&mut self, start_reward: f32) {
@@ -240,9 +253,13 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Reactive<S, CAP> {
     }
 
     fn learn(&mut self, step: &Step, _rng: &mut Pcg32) {
-        self.0
+        let report = self
+            .0
             .learn(step.reward, step.terminated)
             .expect("rewards lie in [0, 1]");
+        if let Some(LearnOutcome::Merged { .. }) = report.outcome {
+            self.1 = self.1.saturating_add(1);
+        }
     }
 
     fn end_trial(&mut self) {}
@@ -254,6 +271,7 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Reactive<S, CAP> {
             evictions: net.stats().evictions,
             drops: net.stats().drops,
             clamps: 0,
+            merges: self.1,
         }
     }
 

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use falcon_core::{Params, QReadout, SarsaMode};
+use falcon_core::{CapacityPolicy, Params, QReadout, SarsaMode};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use minefield::{Config as FieldConfig, RewardScheme};
 use serde_json::json;
@@ -41,6 +41,9 @@ pub enum Command {
     Inspect(crate::persist::InspectArgs),
     /// Time the core's step against the reference implementation and a roofline.
     Bench(crate::bench::BenchArgs),
+    /// Success, nodes, evictions and drops at capacities 16 to 256 and unconstrained, both
+    /// scalars: a Markdown table and JSON.
+    CapacitySweep(crate::sweep::SweepArgs),
 }
 
 /// The reward scheme of the task (spec §7.5).
@@ -79,6 +82,30 @@ pub enum Readout {
     Ratio,
     /// (w1 + 1 − w2) / 2.
     Centroid,
+}
+
+/// What a full network does with a new category (spec §8; `falcon_core::CapacityPolicy`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CapacityPolicyArg {
+    /// Evict the redundant node of the closest compatible pair, or merge the pattern into its
+    /// closest compatible node (default).
+    Redundant,
+    /// Evict the node of lowest confidence (spec §8 item 3).
+    Confidence,
+    /// Drop the pattern (the reference code).
+    Refuse,
+}
+
+impl CapacityPolicyArg {
+    /// The core's policy.
+    pub fn policy(self) -> CapacityPolicy {
+        match self {
+            Self::Redundant => CapacityPolicy::EvictRedundant,
+            Self::Confidence => CapacityPolicy::EvictLowestConfidence,
+            Self::Refuse => CapacityPolicy::RefuseToLearn,
+        }
+    }
 }
 
 /// The task and protocol options shared by the commands.
@@ -137,6 +164,9 @@ pub struct OptionArgs {
     /// R-FALCON learns only on terminal steps (the paper's reading of the delayed setting).
     #[arg(long)]
     pub terminal_only: bool,
+    /// What a full network does with a new category (default: redundant).
+    #[arg(long, value_enum)]
+    pub capacity_policy: Option<CapacityPolicyArg>,
 }
 
 impl OptionArgs {
@@ -159,6 +189,9 @@ impl OptionArgs {
         }
         p.overwrite_on_perfect_state_match |= self.overwrite;
         p.reactive.learn_on_terminal_only |= self.terminal_only;
+        if let Some(c) = self.capacity_policy {
+            p.on_capacity = c.policy();
+        }
     }
 }
 
@@ -226,6 +259,7 @@ pub fn main() -> i32 {
         Some(Command::Eval(args)) => crate::persist::eval(&args),
         Some(Command::Inspect(args)) => crate::persist::inspect(&args),
         Some(Command::Bench(args)) => crate::bench::bench(&args),
+        Some(Command::CapacitySweep(args)) => crate::sweep::sweep(&args),
         None => headline(),
     };
     match result {
@@ -300,6 +334,7 @@ pub fn config_json(exp: &Experiment, reward: Reward) -> serde_json::Value {
         "vigilance": p.vigilance,
         "choice": p.choice,
         "contribution": p.contribution,
+        "capacity_policy": format!("{:?}", p.on_capacity),
     })
 }
 
@@ -441,6 +476,7 @@ fn headline() -> Result<(), CliError> {
             independent_sarsa: false,
             overwrite: false,
             terminal_only: false,
+            capacity_policy: None,
         },
         json: Some(PathBuf::from("out/headline.json")),
         csv: None,

@@ -111,6 +111,14 @@ pub const MATCH_TOLERANCE: f64 = 1e-5;
 /// any realistic run.
 pub const CONFIDENCE_TOLERANCE: f64 = 1e-4;
 
+/// Tolerance on a state overlap |a ∧ b| of two templates (the closeness of the redundancy
+/// capacity policy).
+///
+/// An overlap is a sum of at most 18 minima of values in `[0, 1]` that are exact on both sides
+/// (fuzzy AND only selects values), so only the summation rounds in `f32`: at most 18 · 2⁻²⁴ ·
+/// 18 ≈ 2e-5 for sums up to 18, and the values are mostly exact. 1e-4 leaves a factor of 5.
+pub const OVERLAP_TOLERANCE: f64 = 1e-4;
+
 /// Two Q values closer than this are a near-tie of the greedy choice.
 ///
 /// Q is read from a reward template that holds a TD estimate Q_new (§6.4): about four roundings
@@ -333,6 +341,7 @@ pub fn reference_params(params: &Params, capacity: usize) -> Result<RefParams, U
         on_capacity: match params.on_capacity {
             CapacityPolicy::EvictLowestConfidence => RefOnCapacity::EvictLowestConfidence,
             CapacityPolicy::RefuseToLearn => RefOnCapacity::RefuseToLearn,
+            CapacityPolicy::EvictRedundant => RefOnCapacity::EvictRedundant,
         },
         confidence: RefConfidenceParams {
             initial: f64::from(c.initial),
@@ -563,6 +572,8 @@ pub enum SearchEnd {
     Evicted(usize),
     /// The uncommitted node won at capacity and the pattern was dropped.
     Dropped,
+    /// The uncommitted node won at capacity and the pattern was merged into node `j`.
+    Merged(usize),
 }
 
 impl SearchEnd {
@@ -574,6 +585,7 @@ impl SearchEnd {
             LearnOutcome::Committed { .. } => Self::Committed,
             LearnOutcome::Evicted { index, .. } => Self::Evicted(index),
             LearnOutcome::Dropped => Self::Dropped,
+            LearnOutcome::Merged { index } => Self::Merged(index),
         }
     }
 
@@ -585,6 +597,7 @@ impl SearchEnd {
             RefLearnOutcome::Committed(_) => Self::Committed,
             RefLearnOutcome::Evicted { index, .. } => Self::Evicted(index),
             RefLearnOutcome::Dropped => Self::Dropped,
+            RefLearnOutcome::Merged(j) => Self::Merged(j),
         }
     }
 }
@@ -745,6 +758,9 @@ impl NearTieSearch<'_> {
         if p.on_capacity == RefOnCapacity::RefuseToLearn {
             return self.end(SearchEnd::Dropped, flips, best);
         }
+        if p.on_capacity == RefOnCapacity::EvictRedundant {
+            return self.redundant(flips, best);
+        }
         let mut victims: Vec<(usize, &RefNode)> = self
             .net
             .nodes()
@@ -773,6 +789,119 @@ impl NearTieSearch<'_> {
                 ));
             }
             self.end(SearchEnd::Evicted(v), flips, best);
+        }
+    }
+
+    /// `EvictRedundant` at capacity, with its near-ties: a candidate (node, input) or (node,
+    /// node) pair whose state overlap is within [`OVERLAP_TOLERANCE`] of the closest may be
+    /// taken, a compatibility or value test within [`MATCH_TOLERANCE`] of its threshold may go
+    /// either way, and either node of a pair whose confidences are within
+    /// [`CONFIDENCE_TOLERANCE`] may be the victim.
+    fn redundant(&self, flips: Vec<String>, best: &mut Option<Vec<String>>) {
+        let net = self.net;
+        let rho = net.params().vigilance;
+        let near = |v: f64, threshold: f64| (v - threshold).abs() < MATCH_TOLERANCE;
+        let and_norm = crate::reference::network::and_norm;
+        // (state overlap, whether it is certain, what it does)
+        let mut options: Vec<(f64, bool, SearchEnd)> = Vec::new();
+        let compat = |a: [&[f64]; 3], b: &RefNode| {
+            let (o2, o3) = (and_norm(a[1], &b.action), and_norm(a[2], &b.reward));
+            let sure = o2 >= rho[1] && o3 >= rho[2];
+            let maybe = (o2 >= rho[1] || near(o2, rho[1])) && (o3 >= rho[2] || near(o3, rho[2]));
+            maybe.then(|| (and_norm(a[0], &b.state), sure))
+        };
+        for (j, node) in net.nodes().iter().enumerate() {
+            let value_ok = self.x[2][0] <= node.reward[0];
+            if !(value_ok || near(self.x[2][0], node.reward[0])) {
+                continue;
+            }
+            if let Some((o, sure)) = compat(self.x, node) {
+                options.push((o, sure && value_ok, SearchEnd::Merged(j)));
+            }
+        }
+        let nodes = net.nodes();
+        for (a, na) in nodes.iter().enumerate() {
+            let t = [&na.state[..], &na.action[..], &na.reward[..]];
+            for (b, nb) in nodes.iter().enumerate().skip(a + 1) {
+                let Some((o, sure)) = compat(t, nb) else {
+                    continue;
+                };
+                let usable: Vec<usize> = [a, b]
+                    .into_iter()
+                    .filter(|&v| nodes[v].last_used != self.clock)
+                    .collect();
+                let Some(&first) = usable.iter().min_by(|&&i, &&j| {
+                    let (x, y) = (&nodes[i], &nodes[j]);
+                    x.confidence
+                        .total_cmp(&y.confidence)
+                        .then(x.last_used.cmp(&y.last_used))
+                        .then(i.cmp(&j))
+                }) else {
+                    continue;
+                };
+                for &v in &usable {
+                    let close = (nodes[v].confidence - nodes[first].confidence).abs()
+                        < CONFIDENCE_TOLERANCE;
+                    if v == first || close {
+                        options.push((o, sure && v == first, SearchEnd::Evicted(v)));
+                    }
+                }
+            }
+        }
+        // The closest option that is certain (or the fallback if there is none), then every
+        // option within the tolerance of it or closer.
+        let top = options
+            .iter()
+            .filter(|(_, sure, _)| *sure)
+            .map(|(o, _, _)| *o)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mut chosen = false;
+        let mut sorted = options.clone();
+        sorted.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for (o, sure, end) in sorted {
+            if o < top - OVERLAP_TOLERANCE {
+                break;
+            }
+            let mut flips = flips.clone();
+            if !(sure && o == top) || chosen {
+                flips.push(format!(
+                    "redundancy choice {end:?} (state overlap {o:.6}, closest certain {top:.6})"
+                ));
+            }
+            chosen |= sure && o == top;
+            self.end(end, flips, best);
+        }
+        if top == f64::NEG_INFINITY {
+            // No certain option: the fallback of the rule.
+            let mut victims: Vec<(usize, &RefNode)> = nodes
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| v.last_used != self.clock)
+                .collect();
+            victims.sort_by(|(i, a), (j, b)| {
+                a.confidence
+                    .total_cmp(&b.confidence)
+                    .then(a.last_used.cmp(&b.last_used))
+                    .then(i.cmp(j))
+            });
+            match victims.first() {
+                None => self.end(SearchEnd::Dropped, flips, best),
+                Some(&(first, lowest)) => {
+                    for &(v, node) in &victims {
+                        let gap = node.confidence - lowest.confidence;
+                        if gap >= CONFIDENCE_TOLERANCE {
+                            break;
+                        }
+                        let mut flips = flips.clone();
+                        if v != first {
+                            flips.push(format!(
+                                "eviction of node {v} instead of node {first} (confidences differ by {gap:.3e})"
+                            ));
+                        }
+                        self.end(SearchEnd::Evicted(v), flips, best);
+                    }
+                }
+            }
         }
     }
 
@@ -930,6 +1059,13 @@ fn run_with<const CAP: usize>(spec: &LockstepSpec) -> Result<Comparison, CliErro
                 t.max_q_new_diff = t.max_q_new_diff.max(d);
             }
             if let Some((detail, near)) = learned.mismatch {
+                // A near-tie earlier in the step (a winner of the value queries, hence the cached
+                // Q(s, a) or the next-state value M) changes Q_new and so the presentation.
+                let near = near.or_else(|| {
+                    step_tie
+                        .as_ref()
+                        .map(|why| format!("Q_new differs after an earlier near-tie: {why}"))
+                });
                 t.learn_mismatches += 1;
                 let (n_core, n_ref) = pair.nodes();
                 let detail = format!("{detail}; nodes core {n_core}, reference {n_ref}");
@@ -1261,6 +1397,7 @@ fn outcome_text(o: &LearnOutcome) -> String {
         LearnOutcome::Evicted { index, .. } => format!("evicted {index}"),
         LearnOutcome::Overwritten { index } => format!("overwrote {index}"),
         LearnOutcome::Dropped => "dropped".into(),
+        LearnOutcome::Merged { index } => format!("merged into {index}"),
     }
 }
 
@@ -1271,6 +1408,7 @@ fn ref_outcome_text(o: &RefLearnOutcome) -> String {
         RefLearnOutcome::Evicted { index, .. } => format!("evicted {index}"),
         RefLearnOutcome::Overwritten(j) => format!("overwrote {j}"),
         RefLearnOutcome::Dropped => "dropped".into(),
+        RefLearnOutcome::Merged(j) => format!("merged into {j}"),
     }
 }
 

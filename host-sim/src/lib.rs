@@ -13,7 +13,9 @@
 //! - [`persist`]: snapshots of trained agents (`run --save`, `eval`, `inspect`);
 //! - [`plot`]: SVG and PNG line charts, in pure Rust;
 //! - [`reference`]: an independent `f64` implementation of FALCON written straight from the spec,
-//!   the judge of the optimized core.
+//!   the judge of the optimized core;
+//! - [`sweep`]: the capacity sweep (success, nodes, evictions, drops from capacity 16 to
+//!   unconstrained, both scalars) and the measurements behind the capacity policy.
 //!
 //! The command-line program (`cargo run --release -p host-sim -- --help`) wraps these.
 
@@ -28,3 +30,4 @@ pub mod persist;
 pub mod plot;
 pub mod reference;
 pub mod report;
+pub mod sweep;

@@ -479,14 +479,20 @@ pub fn describe(
     out.push_str(&describe_params(&info.params, info.kind));
     out.push_str(&histogram(&nodes));
     let shown = max_rules.unwrap_or(nodes.len()).min(nodes.len());
+    // A TD node's reward template holds the Q values it learned; R-FALCON's the rewards.
+    let value = if info.kind == SnapshotKind::RFalcon {
+        "reward"
+    } else {
+        "Q"
+    };
     let _ = writeln!(
         out,
         "rules ({shown} of {}): IF sonar in [min, max] (left, front-left, front, front-right, \
-         right; 1 = adjacent obstacle) AND target bearing THEN action, Q in [lo, hi]",
+         right; 1 = adjacent obstacle) AND target bearing THEN action, {value} in [lo, hi]",
         nodes.len()
     );
     for (j, node) in nodes.iter().take(shown).enumerate() {
-        let _ = writeln!(out, "  {}", rule(j, node));
+        let _ = writeln!(out, "  {}", rule(j, node, value));
     }
     out
 }
@@ -599,8 +605,8 @@ const BEARING_NAMES: [&str; BEARINGS] = [
     "front-left",
 ];
 
-/// One node as a rule.
-fn rule(j: usize, node: &NodeView) -> String {
+/// One node as a rule; `value` names what the reward template holds.
+fn rule(j: usize, node: &NodeView, value: &str) -> String {
     let mut s = format!("#{j:<4} IF sonar");
     for i in 0..SONARS {
         let lo = node.state.get(i).copied().unwrap_or(0.0);
@@ -622,7 +628,7 @@ fn rule(j: usize, node: &NodeView) -> String {
     let _ = write!(s, " AND target {target} THEN {}", action_text(&node.action));
     let _ = write!(
         s,
-        ", Q in [{:.3}, {:.3}]  (confidence {:.3}, last used at step {})",
+        ", {value} in [{:.3}, {:.3}]  (confidence {:.3}, last used at step {})",
         node.reward[0],
         1.0 - node.reward[1],
         node.confidence,

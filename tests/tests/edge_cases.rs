@@ -51,6 +51,7 @@ fn capacity_one_networks_agree_and_stay_within_it() {
     for on_capacity in [
         falcon_core::CapacityPolicy::EvictLowestConfidence,
         falcon_core::CapacityPolicy::RefuseToLearn,
+        falcon_core::CapacityPolicy::EvictRedundant,
     ] {
         let mut p = Params::delayed_reward();
         p.vigilance = [0.95, 0.2, 0.5];
@@ -79,6 +80,8 @@ fn capacity_one_networks_agree_and_stay_within_it() {
         match on_capacity {
             falcon_core::CapacityPolicy::EvictLowestConfidence => assert!(evicted > 0),
             falcon_core::CapacityPolicy::RefuseToLearn => assert_eq!(evicted, 0),
+            // One node has no pair: it merges what it can and otherwise evicts its only node.
+            falcon_core::CapacityPolicy::EvictRedundant => assert!(evicted > 0),
         }
     }
 }
@@ -197,12 +200,13 @@ fn all_zero_and_all_one_inputs() {
     }
 }
 
-/// Core bug (reported, not fixed here): the overlap |x ∧ w| and the norm |x| are summed in
-/// different orders (`Scalar::overlap` in four interleaved lanes, `Scalar::norm` left to right),
-/// so for a node that contains the input (w ≥ x, hence x ∧ w = x) the core can compute a state
-/// match below 1: here 1.4 against |x| = 1.4000001. With the state vigilance at 1 (set, or
-/// raised to 1 by match tracking) the very pattern a node holds then fails to resonate with it,
-/// and a duplicate node is committed. The reference (and the spec) give m = 1 exactly.
+/// Regression: the overlap |x ∧ w| and the norm |x| were once summed in different orders
+/// (`Scalar::overlap` in four interleaved lanes, `Scalar::norm` left to right), so for a node
+/// that contains the input (w ≥ x, hence x ∧ w = x) the core computed a state match below 1:
+/// here 1.4 against |x| = 1.4000001. With the state vigilance at 1 (set, or raised to 1 by
+/// match tracking) the very pattern a node holds then failed to resonate with it, and a
+/// duplicate node was committed. The reference (and the spec) give m = 1 exactly; both sums
+/// now share one order (`Scalar::lane_sum`).
 #[test]
 fn the_same_pattern_twice_resonates_at_vigilance_one() {
     let mut p = Params::delayed_reward();
@@ -218,6 +222,31 @@ fn the_same_pattern_twice_resonates_at_vigilance_one() {
     .unwrap();
     assert_eq!(net.learn(&x, &gamma), LearnOutcome::Committed { index: 0 });
     assert_eq!(net.learn(&x, &gamma), LearnOutcome::Resonated { index: 0 });
+}
+
+/// The same regression at the default vigilance, through match tracking, in the way R-FALCON
+/// learns: a state first penalized for action 2 (node 0), then rewarded for action 2 (node 1,
+/// committed after node 0 fails on the action and match tracking raises ρ₁ to 1). Rewarded
+/// again, the search visits node 0 first (equal choice values, lower index), which fails on the
+/// action and raises ρ₁ to 1 again; node 1, which holds exactly this state, must then resonate.
+/// The old core computed its state match as 1.4/1.4000001 < 1 and committed a duplicate node 2.
+#[test]
+fn match_tracking_to_one_still_resonates_with_the_node_of_the_state() {
+    let p = Params::immediate_reward();
+    let gamma = [1.0, 0.0, 0.0];
+    let mut pair = NetPair::<4, 3, 8>::new(&p, gamma);
+    let s = [0.2, 0.5, 0.5, 0.2];
+    assert!(matches!(
+        pair.learn(&s, &[1.0, 1.0, 0.0], &[0.0, 1.0]),
+        LearnOutcome::Committed { index: 0 }
+    ));
+    assert!(matches!(
+        pair.learn(&s, &[0.0, 0.0, 1.0], &[1.0, 0.0]),
+        LearnOutcome::Committed { index: 1 }
+    ));
+    // The pair checks the core against the reference, which resonates with node 1.
+    let core = pair.learn(&s, &[0.0, 0.0, 1.0], &[1.0, 0.0]);
+    assert_eq!(core, LearnOutcome::Resonated { index: 1 });
 }
 
 /// Regression: with a learning rate β < 1, Eq. (4) computed in `f32` as (1 − β)·w + β·(x ∧ w)

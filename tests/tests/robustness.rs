@@ -536,3 +536,63 @@ fn slow_learning_never_raises_a_weight_through_rounding() {
     sweep::<f32>();
     sweep::<I16F16>();
 }
+
+/// CRC-32/ISO-HDLC, bitwise, for resealing hand-made snapshots.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = 0xFFFF_FFFFu32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+/// Found by `snapshot_decode`: parameters are checked as the `f32` values stored, but an
+/// `I16F16` network computes with them rounded, and a learning rate of 10⁻⁶ rounds to 0, which
+/// `Params::check` forbids. Such a (hand-made) snapshot loaded, ran with β = 0 and could not be
+/// saved again (`save` refuses unrepresentable parameters). Now `load` refuses it too; the same
+/// bytes as `f32` load.
+#[test]
+fn a_snapshot_whose_parameters_round_to_invalid_ones_is_refused() {
+    fn crafted<S: Scalar>() -> Vec<u8> {
+        let (agent, _) = trained_td::<S>(InputPolicy::Reject, TdRule::BoundedQLearning);
+        let mut buf = vec![0u8; Td::<S>::MAX_SNAPSHOT_LEN];
+        let bytes = agent.save(&mut buf).unwrap().to_vec();
+        // Magic (4), version (1), body length (a varint), then kind, scalar, widths and capacity
+        // (1 byte each here), the choice parameters (3 × f32), the learning rates.
+        let mut header = 5;
+        while bytes[header] & 0x80 != 0 {
+            header += 1;
+        }
+        header += 1;
+        let at = header + 5 + 12 + 8;
+        assert_eq!(bytes[at..at + 4], 1.0f32.to_le_bytes(), "β₃ is at {at}");
+        let mut b = bytes[..bytes.len() - 4].to_vec();
+        b[at..at + 4].copy_from_slice(&1e-6f32.to_le_bytes());
+        let crc = crc32(&b);
+        b.extend_from_slice(&crc.to_le_bytes());
+        b
+    }
+    let fixed = crafted::<I16F16>();
+    assert!(matches!(
+        Td::<I16F16>::load(&fixed),
+        Err(falcon_core::SnapshotError::InvalidParams(
+            ParamError::LearningRateNotPositive { channel: 2, .. }
+        ))
+    ));
+    let float = crafted::<f32>();
+    let loaded = Td::<f32>::load(&float).expect("valid as f32");
+    assert_eq!(
+        loaded.network().len(),
+        trained_td::<f32>(InputPolicy::Reject, TdRule::BoundedQLearning)
+            .0
+            .network()
+            .len()
+    );
+}

@@ -35,6 +35,7 @@ fn options() -> OptionArgs {
         independent_sarsa: false,
         overwrite: false,
         terminal_only: false,
+        capacity_policy: None,
     }
 }
 
@@ -143,7 +144,9 @@ fn every_flip_and_truncation_of_a_trained_snapshot_is_refused() {
 fn every_flip_of_a_given_snapshot_is_refused() {
     let path = std::env::var("SNAPSHOT").expect("SNAPSHOT=path of a snapshot");
     let bytes = std::fs::read(path).unwrap();
-    assert!(persist::load_agent(&bytes).is_ok());
+    // Networks of the largest capacities are built on the stack.
+    let loads = persist::with_large_stack(|| persist::load_agent(&bytes).is_ok()).unwrap();
+    assert!(loads);
     let mut b = bytes.clone();
     let mut crc = 0;
     for i in 0..bytes.len() {

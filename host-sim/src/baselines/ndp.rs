@@ -47,8 +47,9 @@
 //! The paper reports that direct NDP converges only in some runs: the action network's outputs
 //! saturate at ±1, which stops its learning. This implementation shows the same. With delayed
 //! reward, 10 runs x 60 000 trials (seed 1): 2 of 10 runs reach 90% success in a 200-trial block
-//! (at trials 13 400 and 27 600, and stay near 90-97%); the others level off between 1% and 84%
-//! (mean of the last block over all runs 42%). In a run that does not converge, after 10 000
+//! (first at trials 13 400 and 27 600; their last blocks 87% and 97%); the other eight end
+//! between 0.5% and 80% (best blocks 28-84%); the last block averages 42% over all ten. With immediate reward, 0 of 10 (best blocks
+//! 11-88%, last block 30% on average). In a run that does not converge, after 10 000
 //! trials about 80% of the action outputs are beyond ±0.99 and the action network's choice is
 //! the critic's best move in only 60-70% of the steps.
 //!

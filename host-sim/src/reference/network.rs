@@ -67,7 +67,7 @@ pub enum RefLearnOutcome {
     /// The uncommitted node won and became committed node `j` (the last index).
     Committed(usize),
     /// At capacity: committed node `index` was replaced in place by the new pattern
-    /// (spec §8, `EvictLowestConfidence`).
+    /// (spec §8, `EvictLowestConfidence`, or the redundant node of `EvictRedundant`).
     Evicted {
         /// Index of the replaced node (it now holds the new pattern).
         index: usize,
@@ -81,6 +81,9 @@ pub enum RefLearnOutcome {
     Overwritten(usize),
     /// At capacity with no admissible eviction (or `RefuseToLearn`): nothing was learned.
     Dropped,
+    /// At capacity (`EvictRedundant`): the input was learned into committed node `j`, its
+    /// closest compatible node (Eq. 4, no vigilance test).
+    Merged(usize),
 }
 
 impl RefLearnOutcome {
@@ -89,7 +92,8 @@ impl RefLearnOutcome {
         match *self {
             RefLearnOutcome::Resonated(j)
             | RefLearnOutcome::Committed(j)
-            | RefLearnOutcome::Overwritten(j) => Some(j),
+            | RefLearnOutcome::Overwritten(j)
+            | RefLearnOutcome::Merged(j) => Some(j),
             RefLearnOutcome::Evicted { index, .. } => Some(index),
             RefLearnOutcome::Dropped => None,
         }
@@ -413,24 +417,109 @@ impl RefNetwork {
                 self.drops += 1;
                 RefLearnOutcome::Dropped
             }
-            RefOnCapacity::EvictLowestConfidence => match self.eviction_candidate() {
-                None => {
-                    self.drops += 1;
-                    RefLearnOutcome::Dropped
-                }
-                Some(e) => {
-                    let old = &self.nodes[e];
-                    let outcome = RefLearnOutcome::Evicted {
-                        index: e,
-                        old_confidence: old.confidence,
-                        old_last_used: old.last_used,
-                    };
-                    self.nodes[e] = self.fresh_node(x);
-                    self.evictions += 1;
-                    outcome
-                }
-            },
+            RefOnCapacity::EvictLowestConfidence => {
+                let victim = self.eviction_candidate();
+                self.evict(victim, x)
+            }
+            RefOnCapacity::EvictRedundant => self.evict_redundant(x),
         }
+    }
+
+    /// Replaces node `victim` by the input, or drops it if there is none.
+    fn evict(&mut self, victim: Option<usize>, x: [&[f64]; 3]) -> RefLearnOutcome {
+        let Some(e) = victim else {
+            self.drops += 1;
+            return RefLearnOutcome::Dropped;
+        };
+        let old = &self.nodes[e];
+        let outcome = RefLearnOutcome::Evicted {
+            index: e,
+            old_confidence: old.confidence,
+            old_last_used: old.last_used,
+        };
+        self.nodes[e] = self.fresh_node(x);
+        self.evictions += 1;
+        outcome
+    }
+
+    /// `EvictRedundant` (see [`RefOnCapacity::EvictRedundant`]), by a search over all pairs.
+    fn evict_redundant(&mut self, x: [&[f64]; 3]) -> RefLearnOutcome {
+        let first_max = |best: Option<(usize, usize, f64)>, c: (usize, usize, f64)| match best {
+            Some(b) if b.2 >= c.2 => Some(b),
+            _ => Some(c),
+        };
+        let absorber = self
+            .absorbers(x)
+            .into_iter()
+            .map(|(j, o)| (j, j, o))
+            .fold(None, first_max);
+        let pair = self.compatible_pairs().into_iter().fold(None, first_max);
+        if let Some((j, _, o)) = absorber {
+            if pair.is_none_or(|p| o >= p.2) {
+                self.learn_node(j, x);
+                return RefLearnOutcome::Merged(j);
+            }
+        }
+        match (pair.and_then(|(a, b, _)| self.pair_victim(a, b)), absorber) {
+            (Some(v), _) => self.evict(Some(v), x),
+            (None, Some((j, _, _))) => {
+                self.learn_node(j, x);
+                RefLearnOutcome::Merged(j)
+            }
+            (None, None) => {
+                let victim = self.eviction_candidate();
+                self.evict(victim, x)
+            }
+        }
+    }
+
+    /// The state overlap of templates `a` with node `b` if they are compatible for
+    /// `EvictRedundant`: action and reward overlaps at least ρ̄2 and ρ̄3.
+    pub fn redundancy_overlap(&self, a: [&[f64]; 3], b: &RefNode) -> Option<f64> {
+        let rho = self.params.vigilance;
+        let compatible =
+            and_norm(a[1], &b.action) >= rho[1] && and_norm(a[2], &b.reward) >= rho[2];
+        compatible.then(|| and_norm(a[0], &b.state))
+    }
+
+    /// The nodes `EvictRedundant` may merge input `x` into (compatible, value w3[0] ≥ x3[0]),
+    /// with their state overlap, in index order.
+    pub fn absorbers(&self, x: [&[f64]; 3]) -> Vec<(usize, f64)> {
+        self.nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| x[2][0] <= n.reward[0])
+            .filter_map(|(j, n)| self.redundancy_overlap(x, n).map(|o| (j, o)))
+            .collect()
+    }
+
+    /// The compatible pairs (a < b) of committed nodes with their state overlap, in order.
+    pub fn compatible_pairs(&self) -> Vec<(usize, usize, f64)> {
+        let mut pairs = Vec::new();
+        for (a, na) in self.nodes.iter().enumerate() {
+            let t = [&na.state[..], &na.action[..], &na.reward[..]];
+            for (b, nb) in self.nodes.iter().enumerate().skip(a + 1) {
+                if let Some(o) = self.redundancy_overlap(t, nb) {
+                    pairs.push((a, b, o));
+                }
+            }
+        }
+        pairs
+    }
+
+    /// The node of pair (`a`, `b`) `EvictRedundant` evicts: the less confident, then the less
+    /// recently used, then the lower index, among those not used in the current step.
+    pub fn pair_victim(&self, a: usize, b: usize) -> Option<usize> {
+        [a, b]
+            .into_iter()
+            .filter(|&j| self.nodes[j].last_used != self.clock)
+            .min_by(|&i, &j| {
+                let (x, y) = (&self.nodes[i], &self.nodes[j]);
+                x.confidence
+                    .total_cmp(&y.confidence)
+                    .then(x.last_used.cmp(&y.last_used))
+                    .then(i.cmp(&j))
+            })
     }
 
     /// The node to evict: minimum confidence, then smallest last-used step, then lowest index,
@@ -741,6 +830,7 @@ mod tests {
     fn run_capacity(capacity: usize, seed: u64) -> RefNetwork {
         let params = RefParams {
             capacity,
+            on_capacity: RefOnCapacity::EvictLowestConfidence,
             ..RefParams::delayed()
         };
         let mut rng = Pcg32::seed_from_u64(seed);
@@ -773,9 +863,43 @@ mod tests {
     }
 
     #[test]
+    fn redundant_eviction_and_merge_on_a_small_example() {
+        // The same example as the core's test of `EvictRedundant`.
+        let params = RefParams {
+            capacity: 3,
+            vigilance: [0.99, 0.2, 0.5],
+            ..RefParams::delayed()
+        };
+        assert_eq!(params.on_capacity, RefOnCapacity::EvictRedundant);
+        let g = [0.5, 0.5, 0.0];
+        let mut net = RefNetwork::new([2, 2, 2], params);
+        let learn = |net: &mut RefNetwork, s: f64, a: usize, q: f64| {
+            let mut action = [0.0; 2];
+            action[a] = 1.0;
+            net.learn(&[s, 1.0 - s], &action, &[q, 1.0 - q], g)
+        };
+        for (j, (s, q)) in [(0.125, 0.875), (0.75, 0.875), (0.6875, 0.75)].into_iter().enumerate() {
+            assert_eq!(learn(&mut net, s, 0, q), RefLearnOutcome::Committed(j));
+            net.end_step();
+        }
+        assert_eq!(net.compatible_pairs()[2], (1, 2, 0.9375));
+        let out = learn(&mut net, 0.375, 0, 0.9375);
+        assert!(matches!(out, RefLearnOutcome::Evicted { index: 1, .. }), "{out:?}");
+        net.end_step();
+        assert_eq!(learn(&mut net, 0.75, 0, 0.5), RefLearnOutcome::Merged(2));
+        assert_eq!(net.node(2).state, vec![0.6875, 0.25]);
+        assert_eq!(net.node(2).reward, vec![0.5, 0.25]);
+        net.end_step();
+        let out = learn(&mut net, 0.25, 1, 0.25);
+        assert!(matches!(out, RefLearnOutcome::Evicted { index: 0, .. }), "{out:?}");
+        assert_eq!(net.evictions(), 2);
+    }
+
+    #[test]
     fn eviction_order() {
         let params = RefParams {
             capacity: 2,
+            on_capacity: RefOnCapacity::EvictLowestConfidence,
             ..RefParams::delayed()
         };
         let g = [1.0, 0.0, 0.0];
@@ -821,6 +945,7 @@ mod tests {
         // c0 = 0: every confidence stays exactly 0, so only last-used and index decide.
         let mut params = RefParams {
             capacity: 2,
+            on_capacity: RefOnCapacity::EvictLowestConfidence,
             ..RefParams::delayed()
         };
         params.confidence.initial = 0.0;

@@ -9,10 +9,21 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RefOnCapacity {
     /// Replace, in place, the committed node with the lowest confidence (ties: least recently
-    /// used, then lowest index), never a node used in the current step. Product default.
+    /// used, then lowest index), never a node used in the current step (spec §8 item 3).
     EvictLowestConfidence,
     /// Drop the pattern: nothing is learned (the reference-code behaviour \[R\]).
     RefuseToLearn,
+    /// \[X\] The product's default since the capacity work: give up redundant knowledge. Two
+    /// nodes, or a node and the input, are compatible when their action templates and their
+    /// reward templates overlap (|a ∧ b|) by at least the baseline vigilance ρ̄2 and ρ̄3; their
+    /// closeness is the state overlap |a1 ∧ b1|. Of the closest compatible (node, input) pair
+    /// whose node value w3[0] is at least the input's x3[0], and the closest compatible pair of
+    /// nodes: if the former is at least as close, the input is learned into that node (Eq. 4)
+    /// ([`RefLearnOutcome::Merged`](super::RefLearnOutcome::Merged)); otherwise the less
+    /// confident node of the pair (then less recently used, then lower index; never one used
+    /// in the current step) is replaced by the input. Ties: lowest index, then lowest second
+    /// index. With no compatible pair: as `EvictLowestConfidence`.
+    EvictRedundant,
 }
 
 /// When node confidences decay (spec §8, product policy item 1: "per step (or per learning
@@ -179,7 +190,7 @@ pub struct RefParams {
     pub overwrite_on_perfect_state_match: bool,
     /// Maximum number of committed nodes (default 9999, spec §2).
     pub capacity: usize,
-    /// Capacity rule (default [`RefOnCapacity::EvictLowestConfidence`], spec §8).
+    /// Capacity rule (default [`RefOnCapacity::EvictRedundant`], the product's; spec §8).
     pub on_capacity: RefOnCapacity,
     /// Node confidence parameters (spec §8).
     pub confidence: RefConfidenceParams,
@@ -238,7 +249,7 @@ impl RefParams {
             psi: 0.001,
             overwrite_on_perfect_state_match: false,
             capacity: 9999,
-            on_capacity: RefOnCapacity::EvictLowestConfidence,
+            on_capacity: RefOnCapacity::EvictRedundant,
             confidence: RefConfidenceParams::default(),
             td_rule: RefTdRule::BQ,
             td_alpha: 0.5,

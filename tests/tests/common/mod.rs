@@ -77,6 +77,7 @@ pub fn core_outcome(o: &LearnOutcome) -> (&'static str, Option<usize>) {
         LearnOutcome::Evicted { index, .. } => ("evicted", Some(index)),
         LearnOutcome::Overwritten { index } => ("overwritten", Some(index)),
         LearnOutcome::Dropped => ("dropped", None),
+        LearnOutcome::Merged { index } => ("merged", Some(index)),
     }
 }
 
@@ -88,6 +89,7 @@ pub fn ref_outcome(o: &RefLearnOutcome) -> (&'static str, Option<usize>) {
         RefLearnOutcome::Evicted { index, .. } => ("evicted", Some(index)),
         RefLearnOutcome::Overwritten(j) => ("overwritten", Some(j)),
         RefLearnOutcome::Dropped => ("dropped", None),
+        RefLearnOutcome::Merged(j) => ("merged", Some(j)),
     }
 }
 
