@@ -60,7 +60,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTI
         for ((inv, a), n) in self.inverse_denominator.iter_mut().zip(alpha).zip(norms) {
             *inv = S::ONE.sat_div(a.sat_add(n));
         }
-        let mut nonzero = self.action.iter().enumerate().filter(|(_, w)| **w != S::ZERO);
+        let mut nonzero = self
+            .action
+            .iter()
+            .enumerate()
+            .filter(|(_, w)| **w != S::ZERO);
         self.one_hot = match (nonzero.next(), nonzero.next()) {
             (Some((c, _)), None) => c as u8,
             _ => u8::MAX,

@@ -47,10 +47,18 @@ impl Format for InputError {
     fn format(&self, f: Formatter<'_>) {
         match *self {
             Self::NonFinite { channel, index } => {
-                write!(f, "NonFinite {{ channel: {}, index: {=usize} }}", channel, index)
+                write!(
+                    f,
+                    "NonFinite {{ channel: {}, index: {=usize} }}",
+                    channel, index
+                )
             }
             Self::OutOfRange { channel, index } => {
-                write!(f, "OutOfRange {{ channel: {}, index: {=usize} }}", channel, index)
+                write!(
+                    f,
+                    "OutOfRange {{ channel: {}, index: {=usize} }}",
+                    channel, index
+                )
             }
             Self::WrongLength {
                 channel,
@@ -59,9 +67,7 @@ impl Format for InputError {
             } => write!(
                 f,
                 "WrongLength {{ channel: {}, expected: {=usize}, found: {=usize} }}",
-                channel,
-                expected,
-                found
+                channel, expected, found
             ),
             Self::InvalidAction { action } => {
                 write!(f, "InvalidAction {{ action: {=usize} }}", action)
@@ -86,20 +92,17 @@ impl Format for ParamError {
             Self::ChoiceNotPositive { channel, value } => write!(
                 f,
                 "ChoiceNotPositive {{ channel: {=u8}, value: {=f32} }}",
-                channel,
-                value
+                channel, value
             ),
             Self::OutOfUnitRange { name, value } => write!(
                 f,
                 "OutOfUnitRange {{ name: {=str}, value: {=f32} }}",
-                name,
-                value
+                name, value
             ),
             Self::LearningRateNotPositive { channel, value } => write!(
                 f,
                 "LearningRateNotPositive {{ channel: {=u8}, value: {=f32} }}",
-                channel,
-                value
+                channel, value
             ),
             Self::NoContributingChannel => write!(f, "NoContributingChannel"),
             Self::TemperatureNotPositive { value } => {
@@ -178,8 +181,7 @@ impl Format for LearnOutcome {
             Self::Evicted { index, confidence } => write!(
                 f,
                 "Evicted {{ index: {=usize}, confidence: {=f32} }}",
-                index,
-                confidence
+                index, confidence
             ),
             Self::Overwritten { index } => write!(f, "Overwritten {{ index: {=usize} }}", index),
             Self::Dropped => write!(f, "Dropped"),
@@ -193,10 +195,7 @@ impl Format for Stats {
         write!(
             f,
             "Stats {{ evictions: {=u32}, drops: {=u32}, pruned: {=u32}, overwrites: {=u32} }}",
-            self.evictions,
-            self.drops,
-            self.pruned,
-            self.overwrites
+            self.evictions, self.drops, self.pruned, self.overwrites
         );
     }
 }
@@ -253,9 +252,7 @@ impl Format for Exploration {
             Self::EpsilonGreedy { start, decay, min } => write!(
                 f,
                 "EpsilonGreedy {{ start: {=f32}, decay: {=f32}, min: {=f32} }}",
-                start,
-                decay,
-                min
+                start, decay, min
             ),
             Self::Greedy => write!(f, "Greedy"),
             Self::Softmax { temperature } => {
@@ -280,11 +277,7 @@ impl Format for ConfidenceParams {
         write!(
             f,
             "ConfidenceParams {{ initial: {=f32}, reinforce: {=f32}, penalize: {=f32}, decay: {=f32}, prune_threshold: {=f32} }}",
-            self.initial,
-            self.reinforce,
-            self.penalize,
-            self.decay,
-            self.prune_threshold
+            self.initial, self.reinforce, self.penalize, self.decay, self.prune_threshold
         );
     }
 }
@@ -368,18 +361,12 @@ impl<S: Scalar> Format for TdUpdate<S> {
 impl Format for Next<'_> {
     fn format(&self, f: Formatter<'_>) {
         match *self {
-            Self::Continue { state, valid } => write!(
-                f,
-                "Continue {{ state: {=[?]}, valid: {} }}",
-                state,
-                valid
-            ),
-            Self::Truncated { state, valid } => write!(
-                f,
-                "Truncated {{ state: {=[?]}, valid: {} }}",
-                state,
-                valid
-            ),
+            Self::Continue { state, valid } => {
+                write!(f, "Continue {{ state: {=[?]}, valid: {} }}", state, valid)
+            }
+            Self::Truncated { state, valid } => {
+                write!(f, "Truncated {{ state: {=[?]}, valid: {} }}", state, valid)
+            }
             Self::Success => write!(f, "Success"),
             Self::Failure => write!(f, "Failure"),
         }
@@ -391,12 +378,7 @@ impl Format for StepReport {
         write!(
             f,
             "StepReport {{ action: {=usize}, q: {=f32}, q_new: {=f32}, td_error: {=f32}, clamped: {=bool}, outcome: {} }}",
-            self.action,
-            self.q,
-            self.q_new,
-            self.td_error,
-            self.clamped,
-            self.outcome
+            self.action, self.q, self.q_new, self.td_error, self.clamped, self.outcome
         );
     }
 }
@@ -406,9 +388,7 @@ impl Format for TdStats {
         write!(
             f,
             "TdStats {{ steps: {=u32}, trials: {=u32}, clamps: {=u32} }}",
-            self.steps,
-            self.trials,
-            self.clamps
+            self.steps, self.trials, self.clamps
         );
     }
 }
@@ -442,9 +422,7 @@ impl Format for ReactiveReport {
         write!(
             f,
             "ReactiveReport {{ action: {=usize}, feedback: {}, outcome: {} }}",
-            self.action,
-            self.feedback,
-            self.outcome
+            self.action, self.feedback, self.outcome
         );
     }
 }

@@ -501,8 +501,8 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 let o = cached(cache, j).unwrap_or_else(|| S::overlap(state, &node.state));
                 base = choice_term(gamma[0], o, inv[0]);
             }
-            let reward_term = (gamma[2] > S::ZERO)
-                .then(|| choice_term(gamma[2], S::norm(&node.reward), inv[2]));
+            let reward_term =
+                (gamma[2] > S::ZERO).then(|| choice_term(gamma[2], S::norm(&node.reward), inv[2]));
             let with_action = |w: S| {
                 let t = if gamma[1] > S::ZERO {
                     base.sat_add(choice_term(gamma[1], w, inv[1]))
@@ -514,7 +514,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             match node.one_hot_action() {
                 Some(c) => {
                     keep_first_max(&mut own[c], with_action(node.action[c]), j);
-                    keep_first_max(&mut class_best[c], reward_term.map_or(base, |r| base.sat_add(r)), j);
+                    keep_first_max(
+                        &mut class_best[c],
+                        reward_term.map_or(base, |r| base.sat_add(r)),
+                        j,
+                    );
                 }
                 None => {
                     for (slot, &w) in general.iter_mut().zip(&node.action) {
@@ -534,9 +538,18 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 .into_iter()
                 .chain(general[a])
                 .chain(others)
-                .reduce(|x, y| if y.0 > x.0 || (y.0 == x.0 && y.1 < x.1) { y } else { x });
+                .reduce(|x, y| {
+                    if y.0 > x.0 || (y.0 == x.0 && y.1 < x.1) {
+                        y
+                    } else {
+                        x
+                    }
+                });
             if let Some((t, j)) = candidate.filter(|(t, _)| *t >= uncommitted) {
-                *best = Choice { winner: Winner::Committed(j), value: t };
+                *best = Choice {
+                    winner: Winner::Committed(j),
+                    value: t,
+                };
             }
         }
         out
@@ -565,9 +578,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         state_overlaps: &[S],
         winner: Option<Choice<S>>,
     ) -> LearnOutcome {
-        debug_assert!(self.nodes.iter().zip(state_overlaps).all(|(n, &o)| {
-            o == S::overlap(&pattern.state, &n.state)
-        }));
+        debug_assert!(
+            self.nodes
+                .iter()
+                .zip(state_overlaps)
+                .all(|(n, &o)| { o == S::overlap(&pattern.state, &n.state) })
+        );
         let hint_valid = gamma[2] == S::ZERO && !self.params.predict_with_vigilance;
         let first = winner.filter(|_| hint_valid);
         debug_assert!(first.is_none_or(|w| {
@@ -589,7 +605,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
 
     /// The state overlap |state ∧ w_j^c1| of node `j` (0 for an unknown index).
     pub fn state_overlap(&self, j: usize, state: &[S; STATE]) -> S {
-        self.nodes.get(j).map_or(S::ZERO, |n| S::overlap(state, &n.state))
+        self.nodes
+            .get(j)
+            .map_or(S::ZERO, |n| S::overlap(state, &n.state))
     }
 
     /// The search of spec §4; `first`, if given, is the known winner of the competition.
@@ -611,7 +629,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 None => {
                     let u = match uncommitted {
                         Some(u) => u,
-                        None => *uncommitted.insert(self.score_all(pattern, gamma, cache, &mut scores)),
+                        None => {
+                            *uncommitted.insert(self.score_all(pattern, gamma, cache, &mut scores))
+                        }
                     };
                     best_after(&scores, u, previous)
                 }
@@ -700,7 +720,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             let inv = &node.inverse_denominator;
             let t = (0..3)
                 .filter(|&k| gamma[k] > S::ZERO)
-                .fold(S::ZERO, |t, k| t.sat_add(choice_term(gamma[k], o[k], inv[k])));
+                .fold(S::ZERO, |t, k| {
+                    t.sat_add(choice_term(gamma[k], o[k], inv[k]))
+                });
             // Cannot fail: there are at most CAP nodes.
             let _ = scores.push(t);
         }
@@ -780,7 +802,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 
     /// Writes `pattern` over node `victim`, or drops it if there is none.
-    fn evict(&mut self, victim: Option<usize>, pattern: &Pattern<S, STATE, ACTION>) -> LearnOutcome {
+    fn evict(
+        &mut self,
+        victim: Option<usize>,
+        pattern: &Pattern<S, STATE, ACTION>,
+    ) -> LearnOutcome {
         let Some(index) = victim else {
             self.stats.drops = self.stats.drops.saturating_add(1);
             return LearnOutcome::Dropped;
@@ -801,11 +827,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         if CAP <= 256 {
             debug_assert_eq!(pair, self.closest_pair_by_search(), "twins out of date");
         }
-        if let Some((j, o)) = absorber {
-            if pair.is_none_or(|(_, _, po)| o >= po) {
-                self.learn_template(j, pattern);
-                return LearnOutcome::Merged { index: j };
-            }
+        if let Some((j, o)) = absorber
+            && pair.is_none_or(|(_, _, po)| o >= po)
+        {
+            self.learn_template(j, pattern);
+            return LearnOutcome::Merged { index: j };
         }
         let victim = pair.and_then(|(a, b, _)| self.pair_victim(a, b));
         match (victim, absorber) {
@@ -825,7 +851,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// The overlap of committed nodes `a` and `b` if they are compatible.
     fn node_overlap(&self, a: usize, b: usize) -> Option<S> {
         let (na, nb) = (self.nodes.get(a)?, self.nodes.get(b)?);
-        twin_overlap(&self.params.vigilance, (&na.state, &na.action, &na.reward), nb)
+        twin_overlap(
+            &self.params.vigilance,
+            (&na.state, &na.action, &na.reward),
+            nb,
+        )
     }
 
     /// The closest node compatible with `pattern` whose value w_3,1 is at least the pattern's
@@ -887,10 +917,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let x = (&node.state, &node.action, &node.reward);
         let mut best: Option<(S, usize)> = None;
         for (m, other) in self.nodes.iter().enumerate() {
-            if m != k {
-                if let Some(o) = twin_overlap(&self.params.vigilance, x, other) {
-                    keep_first_max(&mut best, o, m);
-                }
+            if m != k
+                && let Some(o) = twin_overlap(&self.params.vigilance, x, other)
+            {
+                keep_first_max(&mut best, o, m);
             }
         }
         self.twins.set(k, best.map(|(o, m)| (m, o)));
@@ -933,10 +963,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 if a == b {
                     continue;
                 }
-                if let Some(o) = self.node_overlap(a, b) {
-                    if best.is_none_or(|(_, _, bo)| o > bo) {
-                        best = Some((a, b, o));
-                    }
+                if let Some(o) = self.node_overlap(a, b)
+                    && best.is_none_or(|(_, _, bo)| o > bo)
+                {
+                    best = Some((a, b, o));
                 }
             }
         }
@@ -1363,7 +1393,10 @@ mod tests {
         // Values that f32 holds exactly, so the templates can be compared exactly.
         let x = |s: f32, a: usize, q: f32| pattern::<2, 2>(&[s, 1.0 - s], a, q);
         for (s, q) in [(0.125, 0.875), (0.75, 0.875), (0.6875, 0.75)] {
-            assert!(matches!(net.learn(&x(s, 0, q), &gamma), LearnOutcome::Committed { .. }));
+            assert!(matches!(
+                net.learn(&x(s, 0, q), &gamma),
+                LearnOutcome::Committed { .. }
+            ));
             net.end_step();
         }
         // State overlaps: nodes (1, 2) 0.9375, (0, 2) 0.4375, (0, 1) 0.375; all three are
@@ -1373,7 +1406,10 @@ mod tests {
         let before = net.categories().to_vec();
         assert!(before[1].confidence() < before[2].confidence());
         let out = net.learn(&x(0.375, 0, 0.9375), &gamma);
-        assert!(matches!(out, LearnOutcome::Evicted { index: 1, .. }), "{out:?}");
+        assert!(
+            matches!(out, LearnOutcome::Evicted { index: 1, .. }),
+            "{out:?}"
+        );
         assert_eq!(net.categories()[1].state_template(), &[0.375, 0.625]);
         assert_eq!(net.categories()[0], before[0]);
         assert_eq!(net.categories()[2], before[2]);
@@ -1393,7 +1429,10 @@ mod tests {
         // Another action is compatible with no node: the closest pair is still (0, 1), and its
         // less confident node 0 (node 1 was rewritten later) goes.
         let out = net.learn(&x(0.25, 1, 0.25), &gamma);
-        assert!(matches!(out, LearnOutcome::Evicted { index: 0, .. }), "{out:?}");
+        assert!(
+            matches!(out, LearnOutcome::Evicted { index: 0, .. }),
+            "{out:?}"
+        );
         assert_eq!(net.categories()[0].action_template(), &[0.0, 1.0]);
         assert_eq!(net.stats().evictions, 2);
     }
@@ -1408,9 +1447,15 @@ mod tests {
         // Same step: both nodes were just committed and the pattern's value 0.9 is above theirs.
         assert_eq!(net.learn(&x(0.9, 0.9), &gamma), LearnOutcome::Dropped);
         // A pattern of lower value can still be merged into the closest node.
-        assert_eq!(net.learn(&x(0.7, 0.3), &gamma), LearnOutcome::Merged { index: 1 });
+        assert_eq!(
+            net.learn(&x(0.7, 0.3), &gamma),
+            LearnOutcome::Merged { index: 1 }
+        );
         net.end_step();
-        assert!(matches!(net.learn(&x(0.9, 0.9), &gamma), LearnOutcome::Evicted { .. }));
+        assert!(matches!(
+            net.learn(&x(0.9, 0.9), &gamma),
+            LearnOutcome::Evicted { .. }
+        ));
         assert_eq!(net.len(), 2);
     }
 
@@ -1435,8 +1480,8 @@ mod tests {
             let q = next();
             let mut action = [0.0; 5];
             action[a] = 1.0;
-            let x = Pattern::<S, 18, 5>::new(&s, &action, &[q, 1.0 - q], InputPolicy::Reject)
-                .unwrap();
+            let x =
+                Pattern::<S, 18, 5>::new(&s, &action, &[q, 1.0 - q], InputPolicy::Reject).unwrap();
             match net.learn(&x, &gamma) {
                 LearnOutcome::Merged { .. } => merged += 1,
                 LearnOutcome::Evicted { .. } => evicted += 1,
@@ -1452,7 +1497,10 @@ mod tests {
                 net.prune();
             }
         }
-        assert!(merged > 20 && evicted > 100, "{merged} merges, {evicted} evictions");
+        assert!(
+            merged > 20 && evicted > 100,
+            "{merged} merges, {evicted} evictions"
+        );
         assert!(net.stats().pruned > 0);
     }
 
@@ -1587,7 +1635,10 @@ mod tests {
         use core::mem::size_of;
         // One minefield node: 25 template values, 3 inverse choice denominators, the one-hot
         // action index (1 byte, padded to 4), a confidence and a last-used step.
-        assert_eq!(size_of::<Category<f32, 18, 5>>(), 25 * 4 + 3 * 4 + 4 + 4 + 4);
+        assert_eq!(
+            size_of::<Category<f32, 18, 5>>(),
+            25 * 4 + 3 * 4 + 4 + 4 + 4
+        );
         // Plus the twin of the capacity policy: an index (u16) and an overlap (one scalar).
         let per_node = size_of::<Category<f32, 18, 5>>() + 2 + 4;
         let n64 = size_of::<Falcon<f32, 18, 5, 64>>();

@@ -6,7 +6,7 @@
 //!
 //! | rule | Q_new |
 //! |---|---|
-//! | Q-learning, SARSA (threshold) | clip_[0,1](Q + α·TD), Eqs. (9)-(11), (17) |
+//! | Q-learning, SARSA (threshold) | clip_\[0,1\](Q + α·TD), Eqs. (9)-(11), (17) |
 //! | bounded Q-learning, bounded SARSA | Q + α·TD·(1 − Q), Eqs. (12)-(13), (18) |
 //!
 //! with TD = r + γ·M − Q. Q-learning and SARSA differ only in M, which the agent computes

@@ -111,7 +111,11 @@ struct OverlapCache<S, const STATE: usize, const CAP: usize> {
 
 impl<S: Scalar, const STATE: usize, const CAP: usize> OverlapCache<S, STATE, CAP> {
     fn new() -> Self {
-        Self { buffers: [[S::ZERO; CAP]; 2], current: 0, state: None }
+        Self {
+            buffers: [[S::ZERO; CAP]; 2],
+            current: 0,
+            state: None,
+        }
     }
 
     /// The overlaps of `state`, if they are the cached ones.
@@ -120,7 +124,11 @@ impl<S: Scalar, const STATE: usize, const CAP: usize> OverlapCache<S, STATE, CAP
     }
 
     /// Computes the overlaps of `state` into the current buffer.
-    fn fill<const ACTION: usize>(&mut self, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
+    fn fill<const ACTION: usize>(
+        &mut self,
+        net: &Falcon<S, STATE, ACTION, CAP>,
+        state: &[S; STATE],
+    ) {
         net.state_overlaps(state, &mut self.buffers[self.current]);
         self.state = Some(*state);
     }
@@ -300,7 +308,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     ) -> Result<[Option<f32>; ACTION], Error> {
         let state = self.load_state(state)?;
         let valid = valid.check(ACTION)?;
-        Ok(self.predict_q(&state, valid, None).map(|q| q.map(S::to_f32)))
+        Ok(self
+            .predict_q(&state, valid, None)
+            .map(|q| q.map(S::to_f32)))
     }
 
     /// Senses `state`, chooses an action among `valid` by the exploration policy (or takes the
@@ -392,7 +402,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         };
         let gamma = self.net.contribution();
         let outcome = match self.cache.of(&pending.state) {
-            Some(o) => self.net.learn_with_state_overlaps(&pattern, &gamma, o, pending.winner),
+            Some(o) => self
+                .net
+                .learn_with_state_overlaps(&pattern, &gamma, o, pending.winner),
             None => self.net.learn(&pattern, &gamma),
         };
         match next_state {
@@ -450,7 +462,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     ) -> [Option<Choice<S>>; ACTION] {
         let gamma = self.net.contribution();
         match overlaps {
-            Some(o) => self.net.predict_actions_with_state_overlaps(state, o, valid, &gamma),
+            Some(o) => self
+                .net
+                .predict_actions_with_state_overlaps(state, o, valid, &gamma),
             None => self.net.predict_actions(state, valid, &gamma),
         }
     }

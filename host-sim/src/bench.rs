@@ -82,14 +82,22 @@ impl World {
     pub fn new(seed: u64) -> Self {
         let env = Minefield::new(FieldConfig::default(), seed).expect("the default field is valid");
         let obs = env.observation();
-        Self { env, obs, rng: Pcg32::seed_from_u64(seed ^ 0xBE7C) }
+        Self {
+            env,
+            obs,
+            rng: Pcg32::seed_from_u64(seed ^ 0xBE7C),
+        }
     }
 
     /// Steps the environment with `action`; starts a new trial after a terminal step.
     fn step(&mut self, action: usize) -> (Step, bool) {
         let step = self.env.step(action).expect("agents choose valid actions");
         let done = step.outcome.is_some();
-        self.obs = if done { self.env.reset(None) } else { step.observation };
+        self.obs = if done {
+            self.env.reset(None)
+        } else {
+            step.observation
+        };
         (step, done)
     }
 
@@ -113,16 +121,26 @@ fn next_of(step: &Step) -> Next<'_> {
     match step.outcome {
         Some(Outcome::Target) => Next::Success,
         Some(Outcome::Mine) => Next::Failure,
-        Some(Outcome::Timeout) => Next::Truncated { state: &o.state, valid: valid(o) },
-        None => Next::Continue { state: &o.state, valid: valid(o) },
+        Some(Outcome::Timeout) => Next::Truncated {
+            state: &o.state,
+            valid: valid(o),
+        },
+        None => Next::Continue {
+            state: &o.state,
+            valid: valid(o),
+        },
     }
 }
 
 /// One sense-act-learn step of the core agent in `world`.
 pub fn core_step<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World) {
-    let a = agent.act(&world.obs.state, valid(&world.obs), &mut world.rng).expect("valid input");
+    let a = agent
+        .act(&world.obs.state, valid(&world.obs), &mut world.rng)
+        .expect("valid input");
     let (step, done) = world.step(a);
-    agent.learn(step.reward, next_of(&step), &mut world.rng).expect("valid input");
+    agent
+        .learn(step.reward, next_of(&step), &mut world.rng)
+        .expect("valid input");
     if done {
         agent.end_trial();
     }
@@ -140,8 +158,14 @@ fn reference_step(agent: &mut RefTdAgent, world: &mut World) {
     let next = match step.outcome {
         Some(Outcome::Target) => RefNext::Success,
         Some(Outcome::Mine) => RefNext::Failure,
-        Some(Outcome::Timeout) => RefNext::Truncated { state: &s, valid: o.valid },
-        None => RefNext::Continue { state: &s, valid: o.valid },
+        Some(Outcome::Timeout) => RefNext::Truncated {
+            state: &s,
+            valid: o.valid,
+        },
+        None => RefNext::Continue {
+            state: &s,
+            valid: o.valid,
+        },
     };
     agent.learn(f64::from(step.reward), next, &mut world.rng);
     if done {
@@ -151,7 +175,9 @@ fn reference_step(agent: &mut RefTdAgent, world: &mut World) {
 
 /// Grows a BQ-FALCON network to `nodes` committed nodes by learning the minefield.
 pub fn grow<S: Scalar>(nodes: usize, seed: u64) -> (Box<Core<S>>, World) {
-    let config = Params::delayed_reward().check().expect("the preset is valid");
+    let config = Params::delayed_reward()
+        .check()
+        .expect("the preset is valid");
     let mut agent = Box::new(Core::<S>::new(&config));
     let mut world = World::new(seed);
     while agent.network().len() < nodes {
@@ -216,7 +242,11 @@ fn roofline_ns(agent: &Core, world: &World) -> f64 {
     let weights: Vec<f32> = nodes
         .iter()
         .flat_map(|n| {
-            n.state_template().iter().chain(n.action_template()).chain(n.reward_template()).copied()
+            n.state_template()
+                .iter()
+                .chain(n.action_template())
+                .chain(n.reward_template())
+                .copied()
         })
         .collect();
     let mut x = world.obs.state.to_vec();
@@ -264,17 +294,28 @@ pub fn measure(args: &BenchArgs) -> Result<BenchResult, CliError> {
     })
 }
 
-
 /// The `bench` command.
 pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
     let r = measure(args)?;
     let speedup = r.reference_ns_per_step / r.core_ns_per_step;
     let ratio = r.core_ns_per_step / r.roofline_ns_per_step;
-    println!("network of {} committed nodes (BQ-FALCON, f32, grown on the minefield)", r.nodes);
+    println!(
+        "network of {} committed nodes (BQ-FALCON, f32, grown on the minefield)",
+        r.nodes
+    );
     println!("  core step        {:>10.0} ns", r.core_ns_per_step);
-    println!("  reference step   {:>10.0} ns   (core is {speedup:.1}x faster)", r.reference_ns_per_step);
-    println!("  roofline pass    {:>10.0} ns   (core step = {ratio:.2} roofline passes)", r.roofline_ns_per_step);
-    println!("  minefield step   {:>10.0} ns   (included in both step times)", r.env_ns_per_step);
+    println!(
+        "  reference step   {:>10.0} ns   (core is {speedup:.1}x faster)",
+        r.reference_ns_per_step
+    );
+    println!(
+        "  roofline pass    {:>10.0} ns   (core step = {ratio:.2} roofline passes)",
+        r.roofline_ns_per_step
+    );
+    println!(
+        "  minefield step   {:>10.0} ns   (included in both step times)",
+        r.env_ns_per_step
+    );
     if let Some(path) = &args.json {
         let doc = json!({
             "nodes": r.nodes,

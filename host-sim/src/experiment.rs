@@ -8,7 +8,7 @@
 //! Per block of trials and per run the simulator records the success, hit-mine and timeout rates,
 //! the normalized step of the successful trials (Σ steps / Σ shortest distance, the reference
 //! code's ratio of sums; the mean of the per-trial ratios is kept too) and the committed nodes at
-//! the end of the block. [`Summary`] averages the runs and keeps their minimum and maximum.
+//! the end of the block. [`BlockSummary`] averages the runs and keeps their minimum and maximum.
 
 use std::time::Instant;
 

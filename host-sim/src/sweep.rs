@@ -178,9 +178,9 @@ impl SweepRow {
 /// The Markdown table of the rows.
 pub fn table(rows: &[SweepRow]) -> String {
     let mut out = String::new();
-    let trials = rows
-        .first()
-        .map_or_else(String::new, |r| format!(" {}-{}", r.first_trial, r.last_trial));
+    let trials = rows.first().map_or_else(String::new, |r| {
+        format!(" {}-{}", r.first_trial, r.last_trial)
+    });
     let _ = writeln!(
         out,
         "| scalar | capacity | success{trials} | range | nodes [min-max] | evictions | merges | drops | µs/step |"
@@ -344,7 +344,10 @@ mod tests {
         };
         sweep(&args).unwrap();
         let md = std::fs::read_to_string(&out).unwrap();
-        assert!(md.contains("| f32 | 16 |") && md.contains("EvictRedundant"), "{md}");
+        assert!(
+            md.contains("| f32 | 16 |") && md.contains("EvictRedundant"),
+            "{md}"
+        );
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.with_extension("json")).unwrap())
                 .unwrap();

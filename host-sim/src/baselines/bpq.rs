@@ -3,18 +3,18 @@
 //!
 //! | item | value | source |
 //! |---|---|---|
-//! | inputs | 18: 5 sonar readings (not complement coded), 8 one-hot relative bearing, 5 one-hot action | [S] |
-//! | hidden units | 36 | [S] (best of 24, 36, 48) |
-//! | output | 1 unit, Q(s, a) / (1 + γ) | [S] one output; the scale is ours (module `baselines`) |
-//! | units | symmetric sigmoid `2/(1 + e^(−z)) − 1` on hidden and output units | [S]; the form is the lab's |
-//! | biases | on hidden and output units | [R] the lab's BP layers carry a bias unit |
-//! | learning rate η | **0.1** | [S] gives 0.3, the best of 0.1–0.3 *in the paper's implementation*; here 0.3 fails in most runs, see below |
-//! | momentum | 0.5 | [S] |
-//! | initial weights | uniform in [−0.5, 0.5] | [S] |
-//! | training | one online gradient step per sense-act-learn step on ½(target − output)² | [S][R] |
-//! | target | the Q-learning rule `Q + α·(r + γ·max_{a' valid} Q(s', a') − Q)`, α = 0.5; `r + γ·M` in place of the bracketed value after a terminal step (M = 1 target, 0 mine) | [S] "standard Q-learning rule"; α is TD-FALCON's TD rate (Table II); [R] grounding |
-//! | discount γ | the config's: 0.9 delayed, 0.5 immediate | [R] the lab's BP-Q port uses the same pair |
-//! | policy | ε-greedy over the valid actions, ε 0.5 → −0.00001 per trial → floor 0.005 | [S][R] |
+//! | inputs | 18: 5 sonar readings (not complement coded), 8 one-hot relative bearing, 5 one-hot action | \[S\] |
+//! | hidden units | 36 | \[S\] (best of 24, 36, 48) |
+//! | output | 1 unit, Q(s, a) / (1 + γ) | \[S\] one output; the scale is ours (module `baselines`) |
+//! | units | symmetric sigmoid `2/(1 + e^(−z)) − 1` on hidden and output units | \[S\]; the form is the lab's |
+//! | biases | on hidden and output units | \[R\] the lab's BP layers carry a bias unit |
+//! | learning rate η | **0.1** | \[S\] gives 0.3, the best of 0.1–0.3 *in the paper's implementation*; here 0.3 fails in most runs, see below |
+//! | momentum | 0.5 | \[S\] |
+//! | initial weights | uniform in [−0.5, 0.5] | \[S\] |
+//! | training | one online gradient step per sense-act-learn step on ½(target − output)² | \[S\]\[R\] |
+//! | target | the Q-learning rule `Q + α·(r + γ·max_{a' valid} Q(s', a') − Q)`, α = 0.5; `r + γ·M` in place of the bracketed value after a terminal step (M = 1 target, 0 mine) | \[S\] "standard Q-learning rule"; α is TD-FALCON's TD rate (Table II); \[R\] grounding |
+//! | discount γ | the config's: 0.9 delayed, 0.5 immediate | \[R\] the lab's BP-Q port uses the same pair |
+//! | policy | ε-greedy over the valid actions, ε 0.5 → −0.00001 per trial → floor 0.005 | \[S\]\[R\] |
 //!
 //! **Measured** (10 runs x 60 000 trials, seed 1, 200-trial blocks): the end of the first block
 //! where the success averaged over runs reaches 90%; in brackets how many runs reach 90% in some

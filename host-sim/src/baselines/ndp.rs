@@ -5,7 +5,7 @@
 //!
 //! - the **action network** maps the state `x(t)` (5 sonar readings, 8 one-hot bearing) to one
 //!   output per move, `u(t) ∈ (−1, 1)^5`; the vehicle takes the valid move of largest output
-//!   (exact ties at random), i.e. the choice is restricted to the valid moves [S];
+//!   (exact ties at random), i.e. the choice is restricted to the valid moves \[S\];
 //! - the **critic network** takes `x(t)` and an action vector and estimates the reward-to-go
 //!   `J(t)`. When the action network learns, the critic is fed the action network's outputs [S:
 //!   "the output of the action network feeds directly into the input layer of the critic
@@ -16,12 +16,12 @@
 //!
 //! Learning after each step, in this order:
 //!
-//! 1. `J(t+1)`: 1 if the move reached the target, 0 if it hit a mine [S], otherwise the critic's
+//! 1. `J(t+1)`: 1 if the move reached the target, 0 if it hit a mine \[S\], otherwise the critic's
 //!    estimate at the next state for the move the action network picks there (the mean over
 //!    exact ties; with [`CriticInput::ActionOutputs`], for the outputs there). A timeout
 //!    bootstraps.
 //! 2. **Critic**: gradient steps on `½ e_c²`, `e_c = J(t) − (r(t) + γ·J(t+1))` — the *next*
-//!    reward-to-go, as the paper changed it from the original's `J(t−1)` form [S]. One step, then
+//!    reward-to-go, as the paper changed it from the original's `J(t−1)` form \[S\]. One step, then
 //!    more while `½ e_c² > T_c`, at most `N_c` steps in all.
 //! 3. **Action network**: with the critic fixed, gradient steps on `½ e_a²`,
 //!    `e_a = J(t) − U_c`, back-propagated through the critic into its action inputs and on into
@@ -29,19 +29,19 @@
 //!    `½ e_a² > T_a`, at most `N_a` steps.
 //!
 //! No exploration is added: the paper tried ε-greedy exploration and bias units and found them
-//! "not necessary" [S], so the networks have no biases and the policy is greedy (both are
+//! "not necessary" \[S\], so the networks have no biases and the policy is greedy (both are
 //! available as options, [`NdpParams::exploration`] and [`NdpParams::bias`]).
 //!
 //! | item | value | source |
 //! |---|---|---|
-//! | action network | 13-24-5, no biases, symmetric sigmoid | [S] 5 outputs; [R] lab DNDP: 24 hidden, no biases |
-//! | critic network | (13 + 5)-24-1, no biases, symmetric sigmoid | [R] lab DNDP |
-//! | initial weights | uniform in [−1, 1] | [R] lab DNDP |
-//! | `N_c`, `T_c`, `N_a`, `T_a` | 10, 0.05, 20, 0.005 | [R] lab DNDP (Si et al.'s code: 50, 0.05, 100, 0.005) |
-//! | `U_c` | 1 (the top of the critic's output range) | [R] lab `rs = 1`; [Si] `U_c` |
+//! | action network | 13-24-5, no biases, symmetric sigmoid | \[S\] 5 outputs; \[R\] lab DNDP: 24 hidden, no biases |
+//! | critic network | (13 + 5)-24-1, no biases, symmetric sigmoid | \[R\] lab DNDP |
+//! | initial weights | uniform in [−1, 1] | \[R\] lab DNDP |
+//! | `N_c`, `T_c`, `N_a`, `T_a` | 10, 0.05, 20, 0.005 | \[R\] lab DNDP (Si et al.'s code: 50, 0.05, 100, 0.005) |
+//! | `U_c` | 1 (the top of the critic's output range) | \[R\] lab `rs = 1`; \[Si\] `U_c` |
 //! | learning rates | critic 0.1, action 0.1, constant | ours; measured against alternatives, see below |
 //! | discount γ | the config's: 0.9 delayed, 0.5 immediate | ours (the lab's DNDP used 0.95) |
-//! | critic input when it learns | the executed move, ±1 one-hot | [R] the lab's `act`; [`CriticInput::ActionOutputs`] (Si's) measured as the alternative |
+//! | critic input when it learns | the executed move, ±1 one-hot | \[R\] the lab's `act`; [`CriticInput::ActionOutputs`] (Si's) measured as the alternative |
 //! | value scale | `J = (1 + γ) × critic output` | ours (module `baselines`) |
 //!
 //! The paper reports that direct NDP converges only in some runs: the action network's outputs

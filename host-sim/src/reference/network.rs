@@ -454,11 +454,11 @@ impl RefNetwork {
             .map(|(j, o)| (j, j, o))
             .fold(None, first_max);
         let pair = self.compatible_pairs().into_iter().fold(None, first_max);
-        if let Some((j, _, o)) = absorber {
-            if pair.is_none_or(|p| o >= p.2) {
-                self.learn_node(j, x);
-                return RefLearnOutcome::Merged(j);
-            }
+        if let Some((j, _, o)) = absorber
+            && pair.is_none_or(|p| o >= p.2)
+        {
+            self.learn_node(j, x);
+            return RefLearnOutcome::Merged(j);
         }
         match (pair.and_then(|(a, b, _)| self.pair_victim(a, b)), absorber) {
             (Some(v), _) => self.evict(Some(v), x),
@@ -477,12 +477,11 @@ impl RefNetwork {
     /// `EvictRedundant`: action and reward overlaps at least ρ̄2 and ρ̄3.
     pub fn redundancy_overlap(&self, a: [&[f64]; 3], b: &RefNode) -> Option<f64> {
         let rho = self.params.vigilance;
-        let compatible =
-            and_norm(a[1], &b.action) >= rho[1] && and_norm(a[2], &b.reward) >= rho[2];
+        let compatible = and_norm(a[1], &b.action) >= rho[1] && and_norm(a[2], &b.reward) >= rho[2];
         compatible.then(|| and_norm(a[0], &b.state))
     }
 
-    /// The nodes `EvictRedundant` may merge input `x` into (compatible, value w3[0] ≥ x3[0]),
+    /// The nodes `EvictRedundant` may merge input `x` into (compatible, value w3\[0\] ≥ x3\[0\]),
     /// with their state overlap, in index order.
     pub fn absorbers(&self, x: [&[f64]; 3]) -> Vec<(usize, f64)> {
         self.nodes
@@ -878,20 +877,29 @@ mod tests {
             action[a] = 1.0;
             net.learn(&[s, 1.0 - s], &action, &[q, 1.0 - q], g)
         };
-        for (j, (s, q)) in [(0.125, 0.875), (0.75, 0.875), (0.6875, 0.75)].into_iter().enumerate() {
+        for (j, (s, q)) in [(0.125, 0.875), (0.75, 0.875), (0.6875, 0.75)]
+            .into_iter()
+            .enumerate()
+        {
             assert_eq!(learn(&mut net, s, 0, q), RefLearnOutcome::Committed(j));
             net.end_step();
         }
         assert_eq!(net.compatible_pairs()[2], (1, 2, 0.9375));
         let out = learn(&mut net, 0.375, 0, 0.9375);
-        assert!(matches!(out, RefLearnOutcome::Evicted { index: 1, .. }), "{out:?}");
+        assert!(
+            matches!(out, RefLearnOutcome::Evicted { index: 1, .. }),
+            "{out:?}"
+        );
         net.end_step();
         assert_eq!(learn(&mut net, 0.75, 0, 0.5), RefLearnOutcome::Merged(2));
         assert_eq!(net.node(2).state, vec![0.6875, 0.25]);
         assert_eq!(net.node(2).reward, vec![0.5, 0.25]);
         net.end_step();
         let out = learn(&mut net, 0.25, 1, 0.25);
-        assert!(matches!(out, RefLearnOutcome::Evicted { index: 0, .. }), "{out:?}");
+        assert!(
+            matches!(out, RefLearnOutcome::Evicted { index: 0, .. }),
+            "{out:?}"
+        );
         assert_eq!(net.evictions(), 2);
     }
 

@@ -17,7 +17,7 @@ pub enum RefOnCapacity {
     /// nodes, or a node and the input, are compatible when their action templates and their
     /// reward templates overlap (|a ∧ b|) by at least the baseline vigilance ρ̄2 and ρ̄3; their
     /// closeness is the state overlap |a1 ∧ b1|. Of the closest compatible (node, input) pair
-    /// whose node value w3[0] is at least the input's x3[0], and the closest compatible pair of
+    /// whose node value w3\[0\] is at least the input's x3\[0\], and the closest compatible pair of
     /// nodes: if the former is at least as close, the input is learned into that node (Eq. 4)
     /// ([`RefLearnOutcome::Merged`](super::RefLearnOutcome::Merged)); otherwise the less
     /// confident node of the pair (then less recently used, then lower index; never one used
