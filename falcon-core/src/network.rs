@@ -646,7 +646,13 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             }
             // A perfect state match: |x1 ∧ w1| = |x1|.
             if self.params.overwrite && o[0] >= input_norms[0] {
+                // Spec §4 step 5 ([R]): every *weight* of J becomes the input; the node keeps
+                // its confidence, as the reference code does.
+                let confidence = self.nodes.get(j).map(|n| n.confidence);
                 self.write_node(j, pattern);
+                if let (Some(c), Some(node)) = (confidence, self.nodes.get_mut(j)) {
+                    node.confidence = c;
+                }
                 self.twins.valid = false;
                 self.stats.overwrites = self.stats.overwrites.saturating_add(1);
                 return LearnOutcome::Overwritten { index: j };
@@ -1288,6 +1294,15 @@ mod tests {
             &[0.0, 1.0, 0.0, 0.0, 0.0]
         );
         assert_eq!(net.stats().overwrites, 1);
+        // Only the weights are overwritten: the node keeps its confidence
+        // (c0 = 0.5 after one step of decay δ = 0.0005 is 0.49975, not reset to c0).
+        let mut net = Falcon::<f32, 4, 5, 8>::new(&p.check().unwrap());
+        net.learn(&pattern::<4, 5>(&s, 0, 0.9), &gamma);
+        net.end_step();
+        let before = net.categories()[0].confidence();
+        assert!(before < 0.5, "{before}");
+        net.learn(&pattern::<4, 5>(&s, 1, 0.9), &gamma);
+        assert_eq!(net.categories()[0].confidence(), before);
     }
 
     fn distinct_patterns() -> impl Iterator<Item = Pattern<f32, 2, 1>> {

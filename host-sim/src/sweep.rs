@@ -52,9 +52,25 @@
 //!
 //! | variant | capacity 64 | worst run | capacity 128 | worst run |
 //! |---|---|---|---|---|
-//! VARIANT_TABLE
+//! | lowest confidence, ties least recently used (spec §8, `EvictLowestConfidence`) | 64.9% | 31.5% | 77.4% | 53.5% |
+//! | least recently used | 56.7% | 34.5% | 69.8% | 39.5% |
+//! | lowest confidence, confidence decay 0.005 per step | 52.3% | 23.0% | 69.3% | 48.0% |
+//! | lowest confidence, confidence decay 0.00005 per step | 75.8% | 51.5% | 84.6% | 67.5% |
+//! | lowest confidence, sparing nodes used in the last 200 steps | 55.3% | 23.5% | 73.0% | 52.0% |
+//! | lowest confidence, sparing nodes used in the last 1000 steps | 63.2% | 23.0% | 72.7% | 47.0% |
+//! | drop the pattern (`RefuseToLearn`, the reference code) | 81.6% | 57.0% | 87.3% | 69.0% |
+//! | merge the pattern into its first compatible node in search order | 75.8% | 7.5% | 80.9% | 63.0% |
+//! | merge the closest compatible pair by fuzzy AND; the pattern takes the freed slot | 83.9% | 13.0% | 93.7% | 82.5% |
+//! | merge the closest of: a compatible pair, or the pattern and a node | 87.5% | 40.5% | 95.1% | 79.5% |
+//! | the same, the pattern merged only into a node of value ≥ its own | 86.3% | 52.0% | 94.2% | 83.5% |
+//! | evict the less confident node of the closest compatible pair | 89.3% | 43.0% | 95.4% | 90.0% |
+//! | that, or merge the pattern into its closest compatible node if closer | 91.1% | 76.5% | 94.5% | 81.0% |
+//! | that, merging only into a node of value ≥ the pattern's: **`EvictRedundant`** | 93.0% | 83.0% | 94.7% | 82.5% |
 //!
-//! Unconstrained, the same protocol gives 96%.
+//! Unconstrained, the same protocol gives 96%. These were measured on 2026-12-14; the next day
+//! the state norm was made to sum in the same order as the overlap (`falcon_core::Scalar`), which
+//! changes trajectories slightly. Remeasured after it with seed 1 (10 runs), `EvictRedundant`
+//! gives 89.2% at capacity 64 and 94.0% at 128 with `f32`, 92.4% and 95.9% with `fixed`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

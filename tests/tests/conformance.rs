@@ -450,12 +450,9 @@ fn reference_networks_take_minefield_inputs() {
     assert!(!net.is_empty());
 }
 
-/// Known discrepancy (reported, not fixed here): with the reference code's perfect-state-match
-/// overwrite (spec §4 step 5) the core rewrites the node as a fresh one, confidence c₀ = 0.5,
-/// while the reference overwrites the templates and keeps the node's confidence. The spec says
-/// only "overwrites every weight of J"; run with `--ignored` to see it.
+/// With the reference code's perfect-state-match overwrite (spec §4 step 5) both implementations
+/// overwrite the node's templates and keep its confidence ("overwrites every weight of J").
 #[test]
-#[ignore = "core and reference differ on the confidence of an overwritten node (reported)"]
 fn overwrite_keeps_the_confidence_in_both() {
     let mut p = Params::delayed_reward();
     p.overwrite_on_perfect_state_match = true;
