@@ -26,12 +26,12 @@ pub enum AgentKind {
     S,
     /// BS-FALCON: bounded SARSA.
     Bs,
-    /// BP-Q: Q-learning with an 18-36-1 backpropagation network (spec §7.6; [`crate::baselines`]).
+    /// BP-Q: Q-learning with an 18-36-1 backpropagation network (spec §7.6; module `baselines`).
     Bpq,
     /// Direct NDP (Si et al.), action-dependent heuristic dynamic programming
-    /// ([`crate::baselines`]).
+    /// (module `baselines`).
     Ndp,
-    /// Tabular Q-learning over quantized sonar readings and the bearing ([`crate::baselines`]).
+    /// Tabular Q-learning over quantized sonar readings and the bearing (module `baselines`).
     Tabular,
 }
 

@@ -237,6 +237,13 @@ pub struct PaperArgs {
     /// Spec options.
     #[command(flatten)]
     pub options: OptionArgs,
+    /// Trials per run of the baselines (BP-Q, direct NDP, tabular Q-learning), which learn
+    /// far more slowly than FALCON.
+    #[arg(long, default_value_t = 60_000)]
+    pub baseline_trials: u32,
+    /// Leave the baselines out of the report.
+    #[arg(long)]
+    pub no_baselines: bool,
 }
 
 /// A failure of a command, printed as one line.

@@ -2,13 +2,19 @@
 //! (Figs. 2-7: success rate, normalized step and committed nodes against trials), the per-step
 //! times (Tables IV-V), and a Markdown report that prints the paper's claims beside our numbers
 //! and the numbers spec §12 measured with an independent implementation.
+//!
+//! Unless `--no-baselines` is given, it also runs the baselines of [`crate::baselines`] (BP-Q,
+//! direct NDP, tabular Q-learning) for `--baseline-trials` trials (60 000 by default) and
+//! compares learning speed: the trials until the 200-trial success first reaches 90%, the
+//! final success, the model size and the time per step, for every agent.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::agents::AgentKind;
+use crate::baselines::{ModelSize, model_size};
 use crate::cli::{self, CliError, PaperArgs, Reward};
-use crate::experiment::{BlockSummary, mean_success};
+use crate::experiment::{self, BlockSummary, mean_success};
 use crate::report::{self, Curve, Timing};
 
 /// The results of one agent in one setting.
@@ -139,9 +145,17 @@ pub fn paper(args: &PaperArgs) -> Result<(), CliError> {
             });
         }
     }
+    let baselines = if args.no_baselines {
+        Vec::new()
+    } else {
+        run_baselines(args)?
+    };
     std::fs::create_dir_all(&args.out)?;
     let figures = write_figures(&args.out, &entries)?;
-    let text = markdown(args, &entries, &figures);
+    let mut text = markdown(args, &entries, &figures);
+    if !baselines.is_empty() {
+        speed_comparison(&mut text, args, &entries, &baselines);
+    }
     report::write_atomic(&args.out.join("report.md"), text.as_bytes())?;
     print!("{text}");
     println!("Report: {}", args.out.join("report.md").display());
@@ -431,4 +445,147 @@ fn timing_table(s: &mut String, entries: &[Entry]) {
         );
     }
     let _ = writeln!(s);
+}
+
+/// The level of the learning-speed comparison: 90% success in a 200-trial block.
+const SPEED_LEVEL: f64 = 0.9;
+
+/// The results of a baseline, with what the FALCON entries do not need.
+#[derive(Debug, Clone)]
+pub struct BaselineEntry {
+    /// Blocks and timing, as for the FALCON agents.
+    pub entry: Entry,
+    /// Runs with some block at or above 90% success.
+    pub runs_reaching: usize,
+    /// Runs in all.
+    pub runs: usize,
+    /// The model's size.
+    pub size: Option<ModelSize>,
+}
+
+/// Runs every baseline in both reward settings for `--baseline-trials` trials.
+fn run_baselines(args: &PaperArgs) -> Result<Vec<BaselineEntry>, CliError> {
+    let mut protocol = args.protocol.clone();
+    protocol.trials = args.baseline_trials;
+    let mut out = Vec::new();
+    for reward in [Reward::Immediate, Reward::Delayed] {
+        for kind in AgentKind::BASELINES {
+            let exp = cli::experiment(kind, reward, &protocol, &args.options)?;
+            let label = format!("{} {}", kind.paper_name(), reward_name(reward));
+            let bar = cli::progress(u64::from(exp.runs), protocol.quiet, &label);
+            let start = std::time::Instant::now();
+            let results = experiment::run_all(&exp, &|| bar.inc(1));
+            bar.finish_and_clear();
+            let timing = Timing::of(&results, start.elapsed().as_secs_f64());
+            eprintln!("{label}: done in {:.1} s", timing.seconds);
+            let runs_reaching = results
+                .iter()
+                .filter(|r| r.blocks.iter().any(|b| b.success >= SPEED_LEVEL))
+                .count();
+            out.push(BaselineEntry {
+                entry: Entry {
+                    kind,
+                    reward,
+                    blocks: experiment::summarize(&results),
+                    timing,
+                },
+                runs_reaching,
+                runs: results.len(),
+                size: model_size(kind, &exp.agent.config),
+            });
+        }
+    }
+    Ok(out)
+}
+
+fn trials_to_level(e: &Entry) -> String {
+    match e.first_reaching(SPEED_LEVEL) {
+        Some(t) => t.to_string(),
+        None => format!("not within {}", e.blocks.last().map_or(0, |b| b.last_trial)),
+    }
+}
+
+/// The learning-speed table of FALCON against the baselines, and the paper's claim about BP-Q.
+fn speed_comparison(
+    s: &mut String,
+    args: &PaperArgs,
+    entries: &[Entry],
+    baselines: &[BaselineEntry],
+) {
+    let _ = writeln!(
+        s,
+        "\n## Learning speed against the baselines\n\n\
+         The FALCON agents ran {} trials, the baselines {} (same seeds, field and protocol). \
+         \"First 90%\" is the end of the first 200-trial block whose success, averaged over the \
+         runs, reaches 90%; \"runs ≥ 90%\" counts the runs with some block at 90% or more. Model \
+         size: committed nodes at the end (FALCON), hidden units or table entries (baselines).\n",
+        args.protocol.trials, args.baseline_trials
+    );
+    for reward in [Reward::Immediate, Reward::Delayed] {
+        let _ = writeln!(
+            s,
+            "### {} reward\n\n| agent | first 90% (trial) | runs ≥ 90% | last block success (%) | \
+             model size | us/step |\n|---|---|---|---|---|---|",
+            capitalized(reward_name(reward))
+        );
+        for e in entries.iter().filter(|e| e.reward == reward) {
+            let last = e.blocks.last();
+            let _ = writeln!(
+                s,
+                "| {} | {} | | {} | {} nodes | {:.1} |",
+                e.kind.paper_name(),
+                trials_to_level(e),
+                pct(last.map(|b| b.success)),
+                num(last.map(|b| b.nodes), 0),
+                e.timing.us_per_step
+            );
+        }
+        for b in baselines.iter().filter(|b| b.entry.reward == reward) {
+            let e = &b.entry;
+            let size = b.size.as_ref().map_or_else(String::new, |m| {
+                format!("{} {} ({})", m.units, m.unit, m.description)
+            });
+            let _ = writeln!(
+                s,
+                "| {} | {} | {}/{} | {} | {} | {:.1} |",
+                e.kind.paper_name(),
+                trials_to_level(e),
+                b.runs_reaching,
+                b.runs,
+                pct(e.blocks.last().map(|b| b.success)),
+                size,
+                e.timing.us_per_step
+            );
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(
+        s,
+        "The paper: TD-FALCON passes 90% within about 1000 trials, BP-Q needs about 40 times more; \
+         direct NDP converges only in some runs.\n"
+    );
+    for reward in [Reward::Immediate, Reward::Delayed] {
+        let bq = find(entries, AgentKind::Bq, reward).and_then(|e| e.first_reaching(SPEED_LEVEL));
+        let bpq = baselines
+            .iter()
+            .find(|b| b.entry.kind == AgentKind::Bpq && b.entry.reward == reward)
+            .and_then(|b| b.entry.first_reaching(SPEED_LEVEL));
+        let text = match (bq, bpq) {
+            (Some(f), Some(b)) => {
+                let ok = u64::from(f) * 10 <= u64::from(b);
+                format!(
+                    "{} BQ-FALCON first reaches 90% at trial {f}, BP-Q at trial {b}: {:.0}x fewer \
+                     trials (claim: at least 10x)",
+                    mark(ok),
+                    f64::from(b) / f64::from(f)
+                )
+            }
+            (Some(f), None) => format!(
+                "BQ-FALCON first reaches 90% at trial {f}; BP-Q does not within {} trials",
+                args.baseline_trials
+            ),
+            (None, _) => "BQ-FALCON does not reach 90% (mean over runs)".to_string(),
+        };
+        let _ = writeln!(s, "- {} reward: {text}.", capitalized(reward_name(reward)));
+    }
 }
