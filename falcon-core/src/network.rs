@@ -586,11 +586,16 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         );
         let hint_valid = gamma[2] == S::ZERO && !self.params.predict_with_vigilance;
         let first = winner.filter(|_| hint_valid);
-        debug_assert!(first.is_none_or(|w| {
+        #[cfg(debug_assertions)]
+        if let Some(w) = first {
             let mut scores = heapless::Vec::new();
             let u = self.score_all(pattern, gamma, Some(state_overlaps), &mut scores);
-            best_after(&scores, u, None) == w
-        }));
+            debug_assert_eq!(
+                best_after(&scores, u, None),
+                w,
+                "stale winner hint: {scores:?}"
+            );
+        }
         self.learn_inner(pattern, gamma, Some(state_overlaps), first)
     }
 

@@ -211,7 +211,14 @@ impl Scalar for f32 {
     }
     #[inline]
     fn sat_div(self, other: Self) -> Self {
-        if other == 0.0 { f32::MAX } else { self / other }
+        // A quotient that overflows (1 / (α + |w|) with a subnormal α and an empty template,
+        // found by the `snapshot_decode` fuzz target) saturates too: an infinite inverse
+        // denominator times an overlap of 0 would be NaN.
+        if other == 0.0 {
+            f32::MAX
+        } else {
+            (self / other).min(f32::MAX)
+        }
     }
     #[inline]
     fn exp(self) -> Self {
@@ -367,6 +374,8 @@ mod tests {
     #[test]
     fn division_by_zero_does_not_panic() {
         assert_eq!(1.0f32.sat_div(0.0), f32::MAX);
+        assert_eq!(1.0f32.sat_div(1e-40), f32::MAX);
+        assert_eq!(0.0f32.sat_mul(1.0f32.sat_div(1e-40)), 0.0);
         assert_eq!(f32::from_f32(f32::NAN), 0.0);
         assert_eq!(1.5f32.clamp01(), 1.0);
         assert_eq!((-0.5f32).clamp01(), 0.0);

@@ -596,3 +596,38 @@ fn a_snapshot_whose_parameters_round_to_invalid_ones_is_refused() {
             .len()
     );
 }
+
+/// Found by `snapshot_decode`: a TD agent loaded from a (valid, resealed) snapshot whose state
+/// choice parameter α is subnormal (1.8e-40, which `Params::check` accepts: α > 0). When a
+/// node's state template shrank to zero, 1/(α + |w|) overflowed to infinity in `f32`, its
+/// choice value became 0 · ∞ = NaN, and the value query and the learning search disagreed on
+/// the winner (a `debug_assert!` fired; a release build learned on a node that was not the best).
+/// `f32`'s `sat_div` now saturates at `f32::MAX` as `I16F16`'s always did.
+#[test]
+fn a_loaded_agent_learns_as_it_predicts() {
+    let bytes = include_bytes!("../../fuzz/seeds/snapshot_decode/regression-hint-after-load.bin");
+    let mut agent = TdFalcon::<f32, 4, 3, 8>::load(bytes).expect("a valid snapshot");
+    let probes: [[f32; 4]; 3] = [[0.0; 4], [1.0; 4], [0.25, 0.75, 0.5, 0.5]];
+    let mut rng = Pcg32::seed_from_u64(1);
+    for (i, s) in probes.iter().enumerate() {
+        let a = agent.act(s, ActionSet::all(3), &mut rng).unwrap();
+        assert!(a < 3);
+        let next = Next::Continue {
+            state: &probes[(i + 1) % 3],
+            valid: ActionSet::all(3),
+        };
+        let report = agent.learn(0.5, next, &mut rng).unwrap();
+        assert!((0.0..=1.0).contains(&report.q_new), "{report:?}");
+        let gamma = agent.network().contribution();
+        for probe in &probes {
+            for c in agent
+                .network()
+                .predict_actions(probe, ActionSet::all(3), &gamma)
+                .iter()
+                .flatten()
+            {
+                assert!(!c.value.is_nan(), "{c:?}");
+            }
+        }
+    }
+}
