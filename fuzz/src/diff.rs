@@ -429,20 +429,7 @@ pub fn run_network(config: &Config, ops: &[NetOp]) {
                             extra_match: [0.0; 3],
                         };
                         let m = search_margin(&before, params, &exact, &search);
-                        let evicting = matches!(
-                            (of, ox),
-                            (
-                                LearnOutcome::Evicted { .. }
-                                    | LearnOutcome::Dropped
-                                    | LearnOutcome::Merged { .. },
-                                _
-                            ) | (
-                                _,
-                                LearnOutcome::Evicted { .. }
-                                    | LearnOutcome::Dropped
-                                    | LearnOutcome::Merged { .. }
-                            )
-                        );
+                        let evicting = at_capacity(&of) || at_capacity(&ox);
                         assert!(
                             m <= 1.0 || evicting && confidence_near_tie(&before, params, conf_tol),
                             "learn: {of:?} (f32) vs {ox:?} (I16F16), margin {m}"
@@ -610,20 +597,7 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
                 extra_match: [0.0, 0.0, extra],
             };
             let m = search_margin(before, params, &Exact::new(&pattern), &search);
-            let evicting = matches!(
-                (repf.outcome, repx.outcome),
-                (
-                    LearnOutcome::Evicted { .. }
-                        | LearnOutcome::Dropped
-                        | LearnOutcome::Merged { .. },
-                    _
-                ) | (
-                    _,
-                    LearnOutcome::Evicted { .. }
-                        | LearnOutcome::Dropped
-                        | LearnOutcome::Merged { .. }
-                )
-            );
+            let evicting = at_capacity(&repf.outcome) || at_capacity(&repx.outcome);
             let redundant = evicting
                 && params.on_capacity == falcon_core::CapacityPolicy::EvictRedundant
                 && redundant_near_tie(
@@ -667,4 +641,12 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
             return;
         }
     }
+}
+
+/// Whether the capacity policy acted on a presentation (evicted, merged or dropped).
+fn at_capacity(outcome: &LearnOutcome) -> bool {
+    matches!(
+        outcome,
+        LearnOutcome::Evicted { .. } | LearnOutcome::Dropped | LearnOutcome::Merged { .. }
+    )
 }

@@ -143,8 +143,9 @@ pub struct ProtocolArgs {
     pub quiet: bool,
 }
 
-/// Options of the spec's open ambiguities (§11), to measure them.
-#[derive(Debug, Clone, Args)]
+/// Options of the spec's open ambiguities (§11), to measure them. The default is the presets'
+/// choice for every one.
+#[derive(Debug, Clone, Default, Args)]
 pub struct OptionArgs {
     /// Discount factor γ (default: 0.9 delayed, 0.5 immediate; the paper prints 0.1 for immediate).
     #[arg(long)]
@@ -476,15 +477,7 @@ fn headline() -> Result<(), CliError> {
             max_steps: 30,
             quiet: false,
         },
-        options: OptionArgs {
-            discount: None,
-            readout: None,
-            success_value: None,
-            independent_sarsa: false,
-            overwrite: false,
-            terminal_only: false,
-            capacity_policy: None,
-        },
+        options: OptionArgs::default(),
         json: Some(PathBuf::from("out/headline.json")),
         csv: None,
         plot: Some(PathBuf::from("out/headline-success.svg")),

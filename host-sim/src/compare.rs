@@ -761,6 +761,13 @@ impl NearTieSearch<'_> {
         if p.on_capacity == RefOnCapacity::EvictRedundant {
             return self.redundant(flips, best);
         }
+        self.lowest_confidence_eviction(flips, best);
+    }
+
+    /// The lowest-confidence eviction (ties: least recently used, then lowest index; never a
+    /// node used in this step), with its near-ties: every candidate whose confidence is within
+    /// [`CONFIDENCE_TOLERANCE`] of the lowest.
+    fn lowest_confidence_eviction(&self, flips: Vec<String>, best: &mut Option<Vec<String>>) {
         let mut victims: Vec<(usize, &RefNode)> = self
             .net
             .nodes()
@@ -873,35 +880,7 @@ impl NearTieSearch<'_> {
         }
         if top == f64::NEG_INFINITY {
             // No certain option: the fallback of the rule.
-            let mut victims: Vec<(usize, &RefNode)> = nodes
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| v.last_used != self.clock)
-                .collect();
-            victims.sort_by(|(i, a), (j, b)| {
-                a.confidence
-                    .total_cmp(&b.confidence)
-                    .then(a.last_used.cmp(&b.last_used))
-                    .then(i.cmp(j))
-            });
-            match victims.first() {
-                None => self.end(SearchEnd::Dropped, flips, best),
-                Some(&(first, lowest)) => {
-                    for &(v, node) in &victims {
-                        let gap = node.confidence - lowest.confidence;
-                        if gap >= CONFIDENCE_TOLERANCE {
-                            break;
-                        }
-                        let mut flips = flips.clone();
-                        if v != first {
-                            flips.push(format!(
-                                "eviction of node {v} instead of node {first} (confidences differ by {gap:.3e})"
-                            ));
-                        }
-                        self.end(SearchEnd::Evicted(v), flips, best);
-                    }
-                }
-            }
+            self.lowest_confidence_eviction(flips, best);
         }
     }
 

@@ -346,15 +346,7 @@ mod tests {
             block: 10,
             capacities: vec![16, 8192],
             scalars: vec![ScalarKind::F32],
-            options: OptionArgs {
-                discount: None,
-                readout: None,
-                success_value: None,
-                independent_sarsa: false,
-                overwrite: false,
-                terminal_only: false,
-                capacity_policy: None,
-            },
+            options: OptionArgs::default(),
             out: out.clone(),
             quiet: true,
         };

@@ -27,25 +27,13 @@ fn protocol(scalar: ScalarKind, capacity: usize, trials: u32) -> ProtocolArgs {
     }
 }
 
-fn options() -> OptionArgs {
-    OptionArgs {
-        discount: None,
-        readout: None,
-        success_value: None,
-        independent_sarsa: false,
-        overwrite: false,
-        terminal_only: false,
-        capacity_policy: None,
-    }
-}
-
 /// The snapshot of run 1 of a short BQ-FALCON experiment.
 fn trained(scalar: ScalarKind, capacity: usize, trials: u32) -> Vec<u8> {
     let exp = cli::experiment(
         AgentKind::Bq,
         Reward::Delayed,
         &protocol(scalar, capacity, trials),
-        &options(),
+        &OptionArgs::default(),
     )
     .unwrap();
     let (_, snapshot) = host_sim::experiment::run_one_keeping(&exp, 0, true);
