@@ -611,6 +611,14 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 
     /// The search of spec §4; `first`, if given, is the known winner of the competition.
+    ///
+    /// The search visits the nodes in decreasing order of T, and a node that fails the state
+    /// test at the current state vigilance is reset without any effect (match tracking needs the
+    /// state channel to pass, and a perfect state match passes it). The state vigilance only
+    /// rises, so such a node fails for the rest of the presentation: the search keeps only the
+    /// [`Candidates`] that pass it (and rank above the uncommitted node), drops those that fail
+    /// whenever match tracking raises it, and picks the next one among the rest. The visits that
+    /// matter are exactly those of the full search, in the same order.
     fn learn_inner(
         &mut self,
         pattern: &Pattern<S, STATE, ACTION>,
@@ -618,22 +626,21 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         cache: Option<&[S]>,
         mut first: Option<Choice<S>>,
     ) -> LearnOutcome {
-        let mut scores = heapless::Vec::new();
-        let mut uncommitted = None;
         let input_norms = input_norms(pattern);
         let mut vigilance = self.params.vigilance;
+        let mut threshold = vigilance[0].sat_mul(input_norms[0]);
+        let mut candidates: Option<Candidates<S, CAP>> = None;
         let mut previous = None;
         loop {
             let choice = match first.take() {
                 Some(known) => known,
                 None => {
-                    let u = match uncommitted {
-                        Some(u) => u,
-                        None => {
-                            *uncommitted.insert(self.score_all(pattern, gamma, cache, &mut scores))
-                        }
+                    let list = match &mut candidates {
+                        Some(list) => list,
+                        None => candidates
+                            .insert(self.candidates(pattern, gamma, cache, threshold, previous)),
                     };
-                    best_after(&scores, u, previous)
+                    list.take_best()
                 }
             };
             let Winner::Committed(j) = choice.winner else {
@@ -654,12 +661,48 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             // Not every channel passed: if the state channel did, the failure came from the
             // action or reward channel, and match tracking raises the state vigilance to the
             // node's state match plus ψ (the only division of the search, once per reset).
-            if S::ratio_at_least(o[0], input_norms[0], vigilance[0]) {
+            if o[0] >= threshold {
                 let m1 = S::match_ratio(o[0], input_norms[0]);
                 vigilance[0] = m1.sat_add(self.params.match_tracking).fuzzy_and(S::ONE);
+                threshold = vigilance[0].sat_mul(input_norms[0]);
+                if let Some(list) = &mut candidates {
+                    list.retain_state_at_least(threshold);
+                }
             }
             previous = Some((choice.value, j));
         }
+    }
+
+    /// The nodes the search may still visit after `previous`: those whose state overlap is at
+    /// least `threshold` (ρ_1·|x_1|) and whose choice value is at least the uncommitted node's.
+    fn candidates(
+        &self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        gamma: &[S; 3],
+        cache: Option<&[S]>,
+        threshold: S,
+        previous: Option<(S, usize)>,
+    ) -> Candidates<S, CAP> {
+        let uncommitted = self.uncommitted_score(input_norms(pattern), gamma);
+        let mut list = Candidates::new(uncommitted);
+        for (j, node) in self.nodes.iter().enumerate() {
+            let o_state =
+                cached(cache, j).unwrap_or_else(|| S::overlap(&pattern.state, &node.state));
+            if o_state < threshold {
+                continue;
+            }
+            let o = overlaps(node, pattern, gamma, Some(o_state));
+            let inv = &node.inverse_denominator;
+            let t = (0..3)
+                .filter(|&k| gamma[k] > S::ZERO)
+                .fold(S::ZERO, |t, k| {
+                    t.sat_add(choice_term(gamma[k], o[k], inv[k]))
+                });
+            if t >= uncommitted && after(previous, t, j) {
+                list.push(t, j, o_state);
+            }
+        }
+        list
     }
 
     /// Reinforces node `index`: c ← c + η(1 − c) (spec §8). Does nothing for an unknown index.
@@ -1016,6 +1059,81 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 }
 
+/// The nodes a learning search may still visit (see [`Falcon::learn`]'s search): their choice
+/// values, indices and state overlaps, in no particular order. A stack buffer of 10 bytes per
+/// node for `f32` and `I16F16`.
+struct Candidates<S, const CAP: usize> {
+    value: heapless::Vec<S, CAP, u16>,
+    index: heapless::Vec<u16, CAP, u16>,
+    state_overlap: heapless::Vec<S, CAP, u16>,
+    uncommitted: S,
+}
+
+impl<S: Scalar, const CAP: usize> Candidates<S, CAP> {
+    fn new(uncommitted: S) -> Self {
+        Self {
+            value: heapless::Vec::new(),
+            index: heapless::Vec::new(),
+            state_overlap: heapless::Vec::new(),
+            uncommitted,
+        }
+    }
+
+    fn push(&mut self, t: S, j: usize, state_overlap: S) {
+        // Cannot fail: there are at most CAP nodes.
+        let _ = self.value.push(t);
+        let _ = self.index.push(j as u16);
+        let _ = self.state_overlap.push(state_overlap);
+    }
+
+    /// Removes and returns the first candidate in search order (the largest T, ties by the
+    /// lowest index), or the uncommitted node when none is left.
+    fn take_best(&mut self) -> Choice<S> {
+        let mut best: Option<(S, u16, usize)> = None;
+        for (p, (&t, &j)) in self.value.iter().zip(&self.index).enumerate() {
+            if best.is_none_or(|(bt, bj, _)| t > bt || (t == bt && j < bj)) {
+                best = Some((t, j, p));
+            }
+        }
+        let Some((t, j, p)) = best else {
+            return Choice {
+                winner: Winner::Uncommitted,
+                value: self.uncommitted,
+            };
+        };
+        self.value.swap_remove(p);
+        self.index.swap_remove(p);
+        self.state_overlap.swap_remove(p);
+        Choice {
+            winner: Winner::Committed(usize::from(j)),
+            value: t,
+        }
+    }
+
+    /// Drops the candidates whose state overlap is below `threshold`.
+    fn retain_state_at_least(&mut self, threshold: S) {
+        let mut p = 0;
+        while p < self.value.len() {
+            if self.state_overlap[p] < threshold {
+                self.value.swap_remove(p);
+                self.index.swap_remove(p);
+                self.state_overlap.swap_remove(p);
+            } else {
+                p += 1;
+            }
+        }
+    }
+}
+
+/// Whether (t, j) comes strictly after `previous` in search order.
+#[inline]
+fn after<S: Scalar>(previous: Option<(S, usize)>, t: S, j: usize) -> bool {
+    match previous {
+        None => true,
+        Some((tp, jp)) => t < tp || (t == tp && j > jp),
+    }
+}
+
 /// The state overlap |a_1 ∧ b_1| of two sets of templates if they are compatible (see the
 /// module docs on capacity): their action and reward templates overlap by at least the baseline
 /// vigilance ρ̄_2 and ρ̄_3.
@@ -1110,13 +1228,9 @@ fn learn_channel<S: Scalar>(w: &mut [S], x: &[S], beta: S) {
 /// The best node in search order strictly after `previous` = (T, index): the largest T, ties by
 /// lowest index, the uncommitted node ranking after every committed node of equal T.
 fn best_after<S: Scalar>(scores: &[S], uncommitted: S, previous: Option<(S, usize)>) -> Choice<S> {
-    let after = |t: S, j: usize| match previous {
-        None => true,
-        Some((tp, jp)) => t < tp || (t == tp && j > jp),
-    };
     let mut best_committed: Option<(S, usize)> = None;
     for (j, &t) in scores.iter().enumerate() {
-        if after(t, j) && best_committed.is_none_or(|(bt, _)| t > bt) {
+        if after(previous, t, j) && best_committed.is_none_or(|(bt, _)| t > bt) {
             best_committed = Some((t, j));
         }
     }

@@ -230,6 +230,65 @@ mod fixed_point {
         from_bits(wide.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32)
     }
 
+    /// The product of two raw I16F16 values, rounded to nearest (ties up) and saturated:
+    /// `clamp((a·b + 2^15) >> 16)`, the definition, computed in 64 bits.
+    #[inline]
+    fn mul_round_wide(a: i32, b: i32) -> i32 {
+        let wide = i64::from(a) * i64::from(b);
+        saturate(|bits| bits, (wide + (1i64 << 15)) >> 16)
+    }
+
+    /// [`mul_round_wide`] on the target's fastest route.
+    ///
+    /// A Cortex-M0 (ARMv6-M) has no 32 × 32 → 64-bit multiply (`muls` keeps the low 32 bits),
+    /// so a 64-bit product is a library call of some 40 instructions; there [`mul_round_split`]
+    /// computes the same function from 32-bit products. ARMv6-M is told apart on stable Rust by
+    /// its lack of 32-bit atomic read-modify-write instructions, which the other 32- and 64-bit
+    /// targets (with a long multiply) have.
+    #[inline]
+    fn mul_round(a: i32, b: i32) -> i32 {
+        if cfg!(target_has_atomic = "32") {
+            mul_round_wide(a, b)
+        } else {
+            mul_round_split(a, b)
+        }
+    }
+
+    /// [`mul_round_wide`] from 32-bit products for two non-negative operands (every weight,
+    /// activity, choice value and confidence); negative ones take the 64-bit route. With
+    /// a = a_h·2^16 + a_l and b = b_h·2^16 + b_l,
+    ///
+    /// (a·b + 2^15) >> 16 = a_h·b_h·2^16 + a_h·b_l + a_l·b_h + ((a_l·b_l + 2^15) >> 16)
+    ///
+    /// exactly (the part shifted out lies below 2^16), and every partial product is below 2^32.
+    /// `tests::split_multiply_is_exact` compares it with the definition.
+    #[inline]
+    fn mul_round_split(a: i32, b: i32) -> i32 {
+        if (a | b) < 0 {
+            return mul_round_wide(a, b);
+        }
+        let (a, b) = (a as u32, b as u32);
+        let (ah, al, bh, bl) = (a >> 16, a & 0xFFFF, b >> 16, b & 0xFFFF);
+        // ≤ (2^16 − 1)² + 2^15 < 2^32.
+        let low = (al * bl + 0x8000) >> 16;
+        if ah | bh == 0 {
+            return low as i32;
+        }
+        let high = ah * bh;
+        if high >= 0x8000 {
+            return i32::MAX;
+        }
+        // a_h, b_h < 2^15: each product is below 2^31, their sum below 2^32.
+        let mid = ah * bl + al * bh;
+        match (high << 16)
+            .checked_add(mid)
+            .and_then(|r| r.checked_add(low))
+        {
+            Some(r) if r <= i32::MAX as u32 => r as i32,
+            _ => i32::MAX,
+        }
+    }
+
     macro_rules! fixed_scalar {
         ($t:ty, $name:literal) => {
             impl Scalar for $t {
@@ -269,9 +328,7 @@ mod fixed_point {
                 /// average, and template learning keeps minima, so such a bias accumulates.
                 #[inline]
                 fn sat_mul(self, other: Self) -> Self {
-                    let f = <$t>::FRAC_NBITS;
-                    let wide = i64::from(self.to_bits()) * i64::from(other.to_bits());
-                    saturate(<$t>::from_bits, (wide + (1i64 << (f - 1))) >> f)
+                    <$t>::from_bits(mul_round(self.to_bits(), other.to_bits()))
                 }
                 /// Rounds to nearest; a zero divisor gives the largest value.
                 #[inline]
@@ -315,6 +372,46 @@ mod fixed_point {
             assert_eq!(I16F16::from_f32(f32::INFINITY), I16F16::MAX);
             assert_eq!(I16F16::from_f32(1.0), I16F16::ONE);
             assert_eq!(I16F16::from_f32(1e9).exp(), I16F16::MAX);
+        }
+
+        #[test]
+        fn split_multiply_is_exact() {
+            let mut edges = std::vec::Vec::new();
+            for base in [
+                0i32,
+                1 << 15,
+                1 << 16,
+                1 << 17,
+                1 << 20,
+                1 << 24,
+                1 << 30,
+                i32::MAX,
+            ] {
+                for d in -3..=3 {
+                    edges.push(base.saturating_add(d));
+                    edges.push(base.saturating_sub(d).wrapping_neg());
+                }
+            }
+            edges.push(i32::MIN);
+            for &a in &edges {
+                for &b in &edges {
+                    assert_eq!(mul_round_split(a, b), mul_round_wide(a, b), "{a} * {b}");
+                }
+            }
+            let mut seed = 12345u64;
+            for _ in 0..2_000_000 {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let (a, b) = ((seed >> 32) as i32, seed as i32);
+                // Every magnitude, from 1 bit to 31.
+                let (a, b) = (a >> (seed >> 59), b >> ((seed >> 54) & 31));
+                assert_eq!(mul_round_split(a, b), mul_round_wide(a, b), "{a} * {b}");
+            }
+            // The operation itself, on whichever route the target takes.
+            let half = I16F16::from_f32(0.5);
+            assert_eq!(I16F16::from_bits(3).sat_mul(half), I16F16::from_bits(2));
+            assert_eq!(I16F16::MAX.sat_mul(I16F16::MAX), I16F16::MAX);
         }
 
         #[test]
