@@ -11,6 +11,11 @@
 
 use crate::scalar::Scalar;
 
+/// 1 / (α + |w|): the inverse choice denominator of a template.
+fn inverse<S: Scalar>(alpha: S, template: &[S]) -> S {
+    S::ONE.sat_div(alpha.sat_add(S::norm(template)))
+}
+
 /// A committed category node: its three templates and its confidence.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Category<S: Scalar, const STATE: usize, const ACTION: usize> {
@@ -23,16 +28,22 @@ pub struct Category<S: Scalar, const STATE: usize, const ACTION: usize> {
     /// The action c if the action template is one-hot on c (1 at c or any value > 0, 0
     /// elsewhere), `u8::MAX` otherwise: lets the value query read one action weight per node.
     pub(crate) one_hot: u8,
+    /// For a one-hot node, the action channel's term of the choice function for an input of
+    /// its own action, γ_2·(w_c·(1 / (α_2 + |w_2|))) with the network's configured γ_2 (0 for
+    /// other nodes): the value query adds it to the state term instead of multiplying twice
+    /// per node and query.
+    pub(crate) action_term: S,
     pub(crate) confidence: S,
     pub(crate) last_used: u32,
 }
 
 impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTION> {
     /// A node holding the given templates, with confidence `confidence`, last used at `step`,
-    /// for choice parameters `alpha`.
+    /// for choice parameters `alpha` and the action channel's contribution `gamma_action`.
     pub(crate) fn new(
         templates: ([S; STATE], [S; ACTION], [S; 2]),
         alpha: &[S; 3],
+        gamma_action: S,
         confidence: S,
         step: u32,
     ) -> Self {
@@ -43,22 +54,25 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTI
             reward,
             inverse_denominator: [S::ZERO; 3],
             one_hot: u8::MAX,
+            action_term: S::ZERO,
             confidence,
             last_used: step,
         };
-        node.refresh(alpha);
+        node.refresh(alpha, gamma_action, [true; 3]);
         node
     }
 
-    /// Recomputes the inverse denominators after the templates changed.
-    pub(crate) fn refresh(&mut self, alpha: &[S; 3]) {
-        let norms = [
-            S::norm(&self.state),
-            S::norm(&self.action),
-            S::norm(&self.reward),
-        ];
-        for ((inv, a), n) in self.inverse_denominator.iter_mut().zip(alpha).zip(norms) {
-            *inv = S::ONE.sat_div(a.sat_add(n));
+    /// Recomputes the inverse denominators of the channels whose templates changed (the others
+    /// keep theirs: the same norm gives the same inverse) and the cached action term.
+    pub(crate) fn refresh(&mut self, alpha: &[S; 3], gamma_action: S, changed: [bool; 3]) {
+        if changed[0] {
+            self.inverse_denominator[0] = inverse(alpha[0], &self.state);
+        }
+        if changed[1] {
+            self.inverse_denominator[1] = inverse(alpha[1], &self.action);
+        }
+        if changed[2] {
+            self.inverse_denominator[2] = inverse(alpha[2], &self.reward);
         }
         let mut nonzero = self
             .action
@@ -68,6 +82,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTI
         self.one_hot = match (nonzero.next(), nonzero.next()) {
             (Some((c, _)), None) => c as u8,
             _ => u8::MAX,
+        };
+        self.action_term = match self.one_hot_action() {
+            Some(c) => gamma_action.sat_mul(self.action[c].sat_mul(self.inverse_denominator[1])),
+            None => S::ZERO,
         };
     }
 

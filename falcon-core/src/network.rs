@@ -360,6 +360,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             let node = Category::new(
                 (state, action, reward),
                 &net.params.choice,
+                net.contribution[1],
                 confidence,
                 last_used,
             );
@@ -436,6 +437,21 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         self.predict_actions_inner(state, valid, gamma, None)
     }
 
+    /// [`Falcon::predict_actions`] with the state terms of every committed node given (see
+    /// [`Falcon::state_terms`]): no state template is read and no state term computed.
+    /// Identical results when the terms are current; with a `gamma` other than the configured
+    /// contribution vector the terms are not used.
+    pub fn predict_actions_with_state_terms(
+        &self,
+        state: &[S; STATE],
+        state_terms: &[S],
+        valid: ActionSet,
+        gamma: &[S; 3],
+    ) -> [Option<Choice<S>>; ACTION] {
+        debug_assert!(!self.uses_contribution(gamma) || self.terms_are_current(state, state_terms));
+        self.predict_actions_inner(state, valid, gamma, Some(StateCache::Terms(state_terms)))
+    }
+
     /// [`Falcon::predict_actions`] with the state overlaps of every committed node given (see
     /// [`Falcon::state_overlaps`]): no state template is read. Identical results when the
     /// overlaps are current.
@@ -446,7 +462,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         valid: ActionSet,
         gamma: &[S; 3],
     ) -> [Option<Choice<S>>; ACTION] {
-        self.predict_actions_inner(state, valid, gamma, Some(state_overlaps))
+        self.predict_actions_inner(
+            state,
+            valid,
+            gamma,
+            Some(StateCache::Overlaps(state_overlaps)),
+        )
     }
 
     fn predict_actions_inner(
@@ -454,7 +475,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         state: &[S; STATE],
         valid: ActionSet,
         gamma: &[S; 3],
-        cache: Option<&[S]>,
+        cache: Option<StateCache<'_, S>>,
     ) -> [Option<Choice<S>>; ACTION] {
         let mut out = [None; ACTION];
         if self.params.predict_with_vigilance {
@@ -472,85 +493,128 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             }
             return out;
         }
+        let gamma_state = gamma[0];
+        match cache {
+            Some(StateCache::Terms(terms)) if self.uses_contribution(gamma) => self
+                .predict_actions_by(state, valid, gamma, |j, _| {
+                    terms.get(j).copied().unwrap_or(S::ZERO)
+                }),
+            Some(StateCache::Terms(_)) | None => {
+                self.predict_actions_by(state, valid, gamma, |_, node| {
+                    state_term(gamma_state, S::overlap(state, &node.state), node)
+                })
+            }
+            Some(StateCache::Overlaps(o)) => {
+                self.predict_actions_by(state, valid, gamma, |j, node| {
+                    let o = o
+                        .get(j)
+                        .copied()
+                        .unwrap_or_else(|| S::overlap(state, &node.state));
+                    state_term(gamma_state, o, node)
+                })
+            }
+        }
+    }
+
+    /// Whether `gamma` is the configured contribution vector, which the nodes' cached action
+    /// terms and [`Falcon::state_terms`] use.
+    fn uses_contribution(&self, gamma: &[S; 3]) -> bool {
+        *gamma == self.contribution
+    }
+
+    /// The value query without prediction vigilance, with node j's state term of Eq. (1)
+    /// (γ_1·|x_1 ∧ w_j1|/(α_1 + |w_j1|), 0 if γ_1 = 0) given by `state_term(j, node)`.
+    fn predict_actions_by(
+        &self,
+        state: &[S; STATE],
+        valid: ActionSet,
+        gamma: &[S; 3],
+        state_term: impl Fn(usize, &Category<S, STATE, ACTION>) -> S,
+    ) -> [Option<Choice<S>>; ACTION] {
+        let mut out = [None; ACTION];
         let x_state = S::norm(state);
         let uncommitted = self.uncommitted_score([x_state, S::ONE, S::ONE.sat_add(S::ONE)], gamma);
-        for (_, slot) in out
-            .iter_mut()
-            .enumerate()
-            .filter(|(a, _)| valid.contains(*a))
-        {
-            *slot = Some(Choice {
-                winner: Winner::Uncommitted,
-                value: uncommitted,
-            });
-        }
         // Candidates by node kind. A node whose action template is one-hot on action c (every
         // TD-FALCON node: it learns one-hot actions with fuzzy AND) scores
         // T(c) = (state + action) + reward terms, and for every other action the action term is
         // 0, so T(a) = state + reward terms. The best of those "other" values for action a is
         // the best over the classes c != a. Nodes with other action templates are scored for
         // every action. Sums are formed in the same order as `predict`, so the values are
-        // identical to it.
-        let mut own: [Option<(S, usize)>; ACTION] = [None; ACTION];
-        let mut class_best: [Option<(S, usize)>; ACTION] = [None; ACTION];
-        let mut general: [Option<(S, usize)>; ACTION] = [None; ACTION];
+        // identical to it. Choice values are never negative, so -1 marks an empty slot, and a
+        // strictly larger value replaces a slot's node: ties go to the lowest index.
+        let empty = (S::ZERO.sat_sub(S::ONE), u16::MAX);
+        let mut own = [empty; ACTION];
+        let mut class_best = [empty; ACTION];
+        let mut general = [empty; ACTION];
+        let cached_action_term = gamma[1] == self.contribution[1];
+        let (with_action, with_reward) = (gamma[1] > S::ZERO, gamma[2] > S::ZERO);
         for (j, node) in self.nodes.iter().enumerate() {
+            let base = state_term(j, node);
+            debug_assert!(base >= S::ZERO);
             let inv = &node.inverse_denominator;
-            let mut base = S::ZERO;
-            if gamma[0] > S::ZERO {
-                let o = cached(cache, j).unwrap_or_else(|| S::overlap(state, &node.state));
-                base = choice_term(gamma[0], o, inv[0]);
-            }
             let reward_term =
-                (gamma[2] > S::ZERO).then(|| choice_term(gamma[2], S::norm(&node.reward), inv[2]));
-            let with_action = |w: S| {
-                let t = if gamma[1] > S::ZERO {
-                    base.sat_add(choice_term(gamma[1], w, inv[1]))
-                } else {
+                with_reward.then(|| choice_term(gamma[2], S::norm(&node.reward), inv[2]));
+            let plus_reward = |t: S| reward_term.map_or(t, |r| t.sat_add(r));
+            let j = j as u16;
+            let c = usize::from(node.one_hot);
+            if let (Some(own), Some(class)) = (own.get_mut(c), class_best.get_mut(c)) {
+                let t = if !with_action {
                     base
+                } else if cached_action_term {
+                    base.sat_add(node.action_term)
+                } else {
+                    base.sat_add(choice_term(gamma[1], node.action[c], inv[1]))
                 };
-                reward_term.map_or(t, |r| t.sat_add(r))
-            };
-            match node.one_hot_action() {
-                Some(c) => {
-                    keep_first_max(&mut own[c], with_action(node.action[c]), j);
-                    keep_first_max(
-                        &mut class_best[c],
-                        reward_term.map_or(base, |r| base.sat_add(r)),
-                        j,
-                    );
+                let t = plus_reward(t);
+                if t > own.0 {
+                    *own = (t, j);
                 }
-                None => {
-                    for (slot, &w) in general.iter_mut().zip(&node.action) {
-                        keep_first_max(slot, with_action(w), j);
+                let t = plus_reward(base);
+                if t > class.0 {
+                    *class = (t, j);
+                }
+            } else {
+                for (slot, &w) in general.iter_mut().zip(&node.action) {
+                    let t = if with_action {
+                        base.sat_add(choice_term(gamma[1], w, inv[1]))
+                    } else {
+                        base
+                    };
+                    let t = plus_reward(t);
+                    if t > slot.0 {
+                        *slot = (t, j);
                     }
                 }
             }
         }
-        for (a, slot) in out.iter_mut().enumerate() {
-            let Some(best) = slot else { continue };
-            let others = class_best
-                .iter()
-                .enumerate()
-                .filter(|(c, _)| *c != a)
-                .filter_map(|(_, b)| *b);
-            let candidate = own[a]
-                .into_iter()
-                .chain(general[a])
-                .chain(others)
-                .reduce(|x, y| {
-                    if y.0 > x.0 || (y.0 == x.0 && y.1 < x.1) {
-                        y
-                    } else {
-                        x
-                    }
-                });
-            if let Some((t, j)) = candidate.filter(|(t, _)| *t >= uncommitted) {
-                *best = Choice {
-                    winner: Winner::Committed(j),
-                    value: t,
-                };
+        let better = |x: (S, u16), y: (S, u16)| {
+            if y.1 != u16::MAX && (x.1 == u16::MAX || y.0 > x.0 || (y.0 == x.0 && y.1 < x.1)) {
+                y
+            } else {
+                x
             }
+        };
+        for a in 0..ACTION {
+            if !valid.contains(a) {
+                continue;
+            }
+            let mut best = better(own[a], general[a]);
+            for (c, &b) in class_best.iter().enumerate() {
+                if c != a {
+                    best = better(best, b);
+                }
+            }
+            out[a] = Some(if best.1 != u16::MAX && best.0 >= uncommitted {
+                Choice {
+                    winner: Winner::Committed(usize::from(best.1)),
+                    value: best.0,
+                }
+            } else {
+                Choice {
+                    winner: Winner::Uncommitted,
+                    value: uncommitted,
+                }
+            });
         }
         out
     }
@@ -558,7 +622,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// A learning presentation (spec §4): search, resonance or reset with match tracking,
     /// template learning, node creation, and the capacity policy when full.
     pub fn learn(&mut self, pattern: &Pattern<S, STATE, ACTION>, gamma: &[S; 3]) -> LearnOutcome {
-        self.learn_inner(pattern, gamma, None, None)
+        self.learn_inner(pattern, gamma, None, None, None)
     }
 
     /// [`Falcon::learn`] with work a value query already did: the state overlaps
@@ -591,7 +655,31 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             let u = self.score_all(pattern, gamma, Some(state_overlaps), &mut scores);
             best_after(&scores, u, None) == w
         }));
-        self.learn_inner(pattern, gamma, Some(state_overlaps), first)
+        self.learn_inner(pattern, gamma, Some(state_overlaps), None, first)
+    }
+
+    /// [`Falcon::learn_with_state_overlaps`] with the state terms of [`Falcon::state_terms`]
+    /// too: the learning search then computes no state term (with a `gamma` other than the
+    /// configured contribution vector the terms are not used). Identical results to
+    /// [`Falcon::learn`] when the inputs are current (checked by `debug_assert!`).
+    pub fn learn_with_state_terms(
+        &mut self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        gamma: &[S; 3],
+        state_overlaps: &[S],
+        state_terms: &[S],
+        winner: Option<Choice<S>>,
+    ) -> LearnOutcome {
+        debug_assert!(self.terms_are_current(&pattern.state, state_terms));
+        let terms = Some(state_terms).filter(|_| self.uses_contribution(gamma));
+        let hint_valid = gamma[2] == S::ZERO && !self.params.predict_with_vigilance;
+        let first = winner.filter(|_| hint_valid);
+        debug_assert!(first.is_none_or(|w| {
+            let mut scores = heapless::Vec::new();
+            let u = self.score_all(pattern, gamma, Some(state_overlaps), &mut scores);
+            best_after(&scores, u, None) == w
+        }));
+        self.learn_inner(pattern, gamma, Some(state_overlaps), terms, first)
     }
 
     /// The state overlaps |state ∧ w_j^c1| of every committed node, into `out` (which should
@@ -610,6 +698,44 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             .map_or(S::ZERO, |n| S::overlap(state, &n.state))
     }
 
+    /// The state overlaps |state ∧ w_j^c1| of every committed node into `overlaps`, and their
+    /// *state terms* γ_1·(|state ∧ w_j^c1|·1/(α_1 + |w_j^c1|)) of the choice function (Eq. 1,
+    /// with the configured contribution γ_1; 0 if it is 0) into `terms`. Both should hold at
+    /// least [`Falcon::len`] values; extra entries are left alone.
+    ///
+    /// This is the one pass over the state templates that a TD-FALCON step needs: the value
+    /// queries for the state ([`Falcon::predict_actions_with_state_terms`]) and the learning
+    /// presentation of it ([`Falcon::learn_with_state_terms`]) then read no state template.
+    pub fn state_terms(&self, state: &[S; STATE], overlaps: &mut [S], terms: &mut [S]) {
+        let gamma = self.contribution[0];
+        for ((o, t), node) in overlaps
+            .iter_mut()
+            .zip(terms.iter_mut())
+            .zip(self.nodes.iter())
+        {
+            *o = S::overlap(state, &node.state);
+            *t = state_term(gamma, *o, node);
+        }
+    }
+
+    /// [`Falcon::state_terms`] for node `j` alone: (overlap, term); zeros for an unknown index.
+    pub fn state_term(&self, j: usize, state: &[S; STATE]) -> (S, S) {
+        self.nodes.get(j).map_or((S::ZERO, S::ZERO), |node| {
+            let o = S::overlap(state, &node.state);
+            (o, state_term(self.contribution[0], o, node))
+        })
+    }
+
+    /// Whether `terms` are the state terms of `state` (for `debug_assert!`).
+    fn terms_are_current(&self, state: &[S; STATE], terms: &[S]) -> bool {
+        terms.len() >= self.nodes.len()
+            && self
+                .nodes
+                .iter()
+                .enumerate()
+                .all(|(j, _)| self.state_term(j, state).1 == terms[j])
+    }
+
     /// The search of spec §4; `first`, if given, is the known winner of the competition.
     ///
     /// The search visits the nodes in decreasing order of T, and a node that fails the state
@@ -624,6 +750,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         pattern: &Pattern<S, STATE, ACTION>,
         gamma: &[S; 3],
         cache: Option<&[S]>,
+        terms: Option<&[S]>,
         mut first: Option<Choice<S>>,
     ) -> LearnOutcome {
         let input_norms = input_norms(pattern);
@@ -637,8 +764,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 None => {
                     let list = match &mut candidates {
                         Some(list) => list,
-                        None => candidates
-                            .insert(self.candidates(pattern, gamma, cache, threshold, previous)),
+                        None => candidates.insert(
+                            self.candidates(pattern, gamma, cache, terms, threshold, previous),
+                        ),
                     };
                     list.take_best()
                 }
@@ -675,29 +803,54 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
 
     /// The nodes the search may still visit after `previous`: those whose state overlap is at
     /// least `threshold` (ρ_1·|x_1|) and whose choice value is at least the uncommitted node's.
+    ///
+    /// With the state terms given (for the configured contribution vector) and a one-hot action
+    /// on action a, a one-hot node's choice value is its state term plus, if it codes action a,
+    /// its cached action term (the action overlap is w_a), plus the reward term: the terms
+    /// that Eq. (1) adds, in its order, without a multiplication (for another action the
+    /// action term is exactly 0).
     fn candidates(
         &self,
         pattern: &Pattern<S, STATE, ACTION>,
         gamma: &[S; 3],
         cache: Option<&[S]>,
+        terms: Option<&[S]>,
         threshold: S,
         previous: Option<(S, usize)>,
     ) -> Candidates<S, CAP> {
         let uncommitted = self.uncommitted_score(input_norms(pattern), gamma);
         let mut list = Candidates::new(uncommitted);
+        let action = one_hot_index(&pattern.action);
         for (j, node) in self.nodes.iter().enumerate() {
             let o_state =
                 cached(cache, j).unwrap_or_else(|| S::overlap(&pattern.state, &node.state));
             if o_state < threshold {
                 continue;
             }
-            let o = overlaps(node, pattern, gamma, Some(o_state));
             let inv = &node.inverse_denominator;
-            let t = (0..3)
-                .filter(|&k| gamma[k] > S::ZERO)
-                .fold(S::ZERO, |t, k| {
-                    t.sat_add(choice_term(gamma[k], o[k], inv[k]))
-                });
+            let t = match (cached(terms, j), action, node.one_hot_action()) {
+                (Some(base), Some(a), Some(c)) => {
+                    let t = if gamma[1] > S::ZERO && a == c {
+                        base.sat_add(node.action_term)
+                    } else {
+                        base
+                    };
+                    if gamma[2] > S::ZERO {
+                        let o = S::overlap(&pattern.reward, &node.reward);
+                        t.sat_add(choice_term(gamma[2], o, inv[2]))
+                    } else {
+                        t
+                    }
+                }
+                _ => {
+                    let o = overlaps(node, pattern, gamma, Some(o_state));
+                    (0..3)
+                        .filter(|&k| gamma[k] > S::ZERO)
+                        .fold(S::ZERO, |t, k| {
+                            t.sat_add(choice_term(gamma[k], o[k], inv[k]))
+                        })
+                }
+            };
             if t >= uncommitted && after(previous, t, j) {
                 list.push(t, j, o_state);
             }
@@ -803,10 +956,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let Some(node) = self.nodes.get_mut(j) else {
             return;
         };
-        learn_channel(&mut node.state, &pattern.state, beta[0]);
-        learn_channel(&mut node.action, &pattern.action, beta[1]);
-        learn_channel(&mut node.reward, &pattern.reward, beta[2]);
-        node.refresh(&self.params.choice);
+        let changed = [
+            learn_channel(&mut node.state, &pattern.state, beta[0]),
+            learn_channel(&mut node.action, &pattern.action, beta[1]),
+            learn_channel(&mut node.reward, &pattern.reward, beta[2]),
+        ];
+        node.refresh(&self.params.choice, self.contribution[1], changed);
         node.last_used = clock;
         debug_assert!(node.is_well_formed());
     }
@@ -823,6 +978,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         Category::new(
             (pattern.state, pattern.action, pattern.reward),
             &self.params.choice,
+            self.contribution[1],
             self.params.initial_confidence,
             self.clock,
         )
@@ -1154,10 +1310,40 @@ fn keep_first_max<S: Scalar>(slot: &mut Option<(S, usize)>, t: S, j: usize) {
     }
 }
 
+/// The action a if `action` is exactly the one-hot vector of a (1 at a, 0 elsewhere).
+fn one_hot_index<S: Scalar>(action: &[S]) -> Option<usize> {
+    let a = action.iter().position(|&v| v != S::ZERO)?;
+    let rest_zero = action.iter().skip(a + 1).all(|&v| v == S::ZERO);
+    (action[a] == S::ONE && rest_zero).then_some(a)
+}
+
 /// Entry `j` of an optional cache of state overlaps.
 #[inline]
 fn cached<S: Scalar>(cache: Option<&[S]>, j: usize) -> Option<S> {
     cache.and_then(|c| c.get(j).copied())
+}
+
+/// What a caller computed for the input's state, per committed node.
+#[derive(Clone, Copy)]
+enum StateCache<'a, S> {
+    /// The state overlaps |x_1 ∧ w_j1|.
+    Overlaps(&'a [S]),
+    /// The state terms of [`Falcon::state_terms`].
+    Terms(&'a [S]),
+}
+
+/// The state channel's term of Eq. (1) for `node` with state overlap `overlap` (0 if γ_1 = 0).
+#[inline]
+fn state_term<S: Scalar, const STATE: usize, const ACTION: usize>(
+    gamma: S,
+    overlap: S,
+    node: &Category<S, STATE, ACTION>,
+) -> S {
+    if gamma > S::ZERO {
+        choice_term(gamma, overlap, node.inverse_denominator[0])
+    } else {
+        S::ZERO
+    }
 }
 
 /// γ · overlap · 1/(α + norm): one channel's term of Eq. (1), without a division.
@@ -1208,9 +1394,10 @@ fn passes<S: Scalar>(overlap: &[S; 3], x_norms: &[S; 3], rho: &[S; 3]) -> bool {
     (0..3).all(|k| S::ratio_at_least(overlap[k], x_norms[k], rho[k]))
 }
 
-/// w ← (1 − β)w + β(x ∧ w), Eq. (4).
-fn learn_channel<S: Scalar>(w: &mut [S], x: &[S], beta: S) {
+/// w ← (1 − β)w + β(x ∧ w), Eq. (4). Returns whether any weight changed.
+fn learn_channel<S: Scalar>(w: &mut [S], x: &[S], beta: S) -> bool {
     let keep = S::ONE.sat_sub(beta);
+    let mut changed = false;
     for (wi, &xi) in w.iter_mut().zip(x) {
         let old = *wi;
         // Exactly, (1 − β)w + β(x ∧ w) ≤ w; the two rounded products can sum to one unit
@@ -1222,7 +1409,9 @@ fn learn_channel<S: Scalar>(w: &mut [S], x: &[S], beta: S) {
             .fuzzy_and(old)
             .clamp01();
         debug_assert!(*wi <= old, "fuzzy-ART learning never increases a weight");
+        changed |= *wi != old;
     }
+    changed
 }
 
 /// The best node in search order strictly after `previous` = (T, index): the largest T, ties by
@@ -1748,10 +1937,11 @@ mod tests {
     fn memory_is_weights_plus_a_constant() {
         use core::mem::size_of;
         // One minefield node: 25 template values, 3 inverse choice denominators, the one-hot
-        // action index (1 byte, padded to 4), a confidence and a last-used step.
+        // action index (1 byte, padded to 4), its cached action term, a confidence and a
+        // last-used step.
         assert_eq!(
             size_of::<Category<f32, 18, 5>>(),
-            25 * 4 + 3 * 4 + 4 + 4 + 4
+            25 * 4 + 3 * 4 + 4 + 4 + 4 + 4
         );
         // Plus the twin of the capacity policy: an index (u16) and an overlap (one scalar).
         let per_node = size_of::<Category<f32, 18, 5>>() + 2 + 4;

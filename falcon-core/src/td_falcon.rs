@@ -94,17 +94,19 @@ struct Pending<S, const STATE: usize> {
     winner: Option<Choice<S>>,
 }
 
-/// The state overlaps |s ∧ w_j^c1| of every committed node, kept between the calls of a step.
+/// The state overlaps |s ∧ w_j^c1| and state terms of every committed node (see
+/// [`Falcon::state_terms`]), kept between the calls of a step.
 ///
 /// A TD-FALCON step needs the overlaps of the next state s' with every state template three
 /// times: for the TD target's next-state predictions, for the next step's predictions (same
 /// state), and for that step's learning search. The network changes in at most one node per
 /// learning presentation, so the agent computes them once, refreshes the changed nodes after
-/// learning, and reads no state template twice. Two buffers: the overlaps of the current state
-/// and, during `learn`, those of the next one.
+/// learning, and reads no state template twice. Two buffers: the values of the current state
+/// and, during `learn`, those of the next one. 16 bytes per node for `f32` and `I16F16`.
 #[derive(Debug, Clone)]
 struct OverlapCache<S, const STATE: usize, const CAP: usize> {
-    buffers: [[S; CAP]; 2],
+    overlaps: [[S; CAP]; 2],
+    terms: [[S; CAP]; 2],
     current: usize,
     state: Option<[S; STATE]>,
 }
@@ -112,39 +114,57 @@ struct OverlapCache<S, const STATE: usize, const CAP: usize> {
 impl<S: Scalar, const STATE: usize, const CAP: usize> OverlapCache<S, STATE, CAP> {
     fn new() -> Self {
         Self {
-            buffers: [[S::ZERO; CAP]; 2],
+            overlaps: [[S::ZERO; CAP]; 2],
+            terms: [[S::ZERO; CAP]; 2],
             current: 0,
             state: None,
         }
     }
 
-    /// The overlaps of `state`, if they are the cached ones.
-    fn of(&self, state: &[S; STATE]) -> Option<&[S]> {
-        (self.state.as_ref() == Some(state)).then(|| &self.buffers[self.current][..])
+    /// The overlaps and terms of `state`, if they are the cached ones.
+    fn of(&self, state: &[S; STATE]) -> Option<(&[S], &[S])> {
+        (self.state.as_ref() == Some(state)).then(|| {
+            (
+                &self.overlaps[self.current][..],
+                &self.terms[self.current][..],
+            )
+        })
     }
 
-    /// Computes the overlaps of `state` into the current buffer.
+    /// Computes the values of `state` into buffer `b`.
+    fn fill_buffer<const ACTION: usize>(
+        &mut self,
+        b: usize,
+        net: &Falcon<S, STATE, ACTION, CAP>,
+        state: &[S; STATE],
+    ) {
+        if let (Some(o), Some(t)) = (self.overlaps.get_mut(b), self.terms.get_mut(b)) {
+            net.state_terms(state, o, t);
+        }
+    }
+
+    /// Computes the values of `state` into the current buffer.
     fn fill<const ACTION: usize>(
         &mut self,
         net: &Falcon<S, STATE, ACTION, CAP>,
         state: &[S; STATE],
     ) {
-        net.state_overlaps(state, &mut self.buffers[self.current]);
+        self.fill_buffer(self.current, net, state);
         self.state = Some(*state);
     }
 
-    /// Computes the overlaps of the next state into the spare buffer.
+    /// Computes the values of the next state into the spare buffer.
     fn fill_spare<const ACTION: usize>(
         &mut self,
         net: &Falcon<S, STATE, ACTION, CAP>,
         state: &[S; STATE],
     ) {
-        net.state_overlaps(state, &mut self.buffers[1 - self.current]);
+        self.fill_buffer(1 - self.current, net, state);
     }
 
-    /// The spare buffer.
-    fn spare(&self) -> &[S] {
-        &self.buffers[1 - self.current]
+    /// The spare buffer's terms.
+    fn spare_terms(&self) -> &[S] {
+        &self.terms[1 - self.current]
     }
 
     /// After learning: refreshes the changed nodes in the spare buffer and makes it current.
@@ -154,13 +174,18 @@ impl<S: Scalar, const STATE: usize, const CAP: usize> OverlapCache<S, STATE, CAP
         state: &[S; STATE],
         changed: impl Iterator<Item = usize>,
     ) {
-        let spare = &mut self.buffers[1 - self.current];
+        let spare = 1 - self.current;
         for j in changed {
-            if let Some(slot) = spare.get_mut(j) {
-                *slot = net.state_overlap(j, state);
+            let (o, t) = net.state_term(j, state);
+            if let (Some(os), Some(ts)) = (
+                self.overlaps[spare].get_mut(j),
+                self.terms[spare].get_mut(j),
+            ) {
+                *os = o;
+                *ts = t;
             }
         }
-        self.current = 1 - self.current;
+        self.current = spare;
         self.state = Some(*state);
     }
 }
@@ -326,7 +351,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         if self.cache.of(&state).is_none() {
             self.cache.fill(&self.net, &state);
         }
-        let choices = self.choices(&state, valid, self.cache.of(&state));
+        let choices = self.choices(&state, valid, self.cache.of(&state).map(|(_, t)| t));
         let q = self.q_of(&choices);
         let action = match self.next_action.take().filter(|&a| valid.contains(a)) {
             Some(a) => a,
@@ -402,9 +427,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         };
         let gamma = self.net.contribution();
         let outcome = match self.cache.of(&pending.state) {
-            Some(o) => self
+            Some((o, t)) => self
                 .net
-                .learn_with_state_overlaps(&pattern, &gamma, o, pending.winner),
+                .learn_with_state_terms(&pattern, &gamma, o, t, pending.winner),
             None => self.net.learn(&pattern, &gamma),
         };
         match next_state {
@@ -442,15 +467,14 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         field::load(state, Channel::State, self.input_policy)
     }
 
-    /// Q(s, a) for the valid actions (spec §6.2).
-    /// Q(s, a) for the valid actions (spec §6.2), from cached state overlaps if given.
+    /// Q(s, a) for the valid actions (spec §6.2), from cached state terms if given.
     fn predict_q(
         &self,
         state: &[S; STATE],
         valid: ActionSet,
-        overlaps: Option<&[S]>,
+        terms: Option<&[S]>,
     ) -> [Option<S>; ACTION] {
-        self.q_of(&self.choices(state, valid, overlaps))
+        self.q_of(&self.choices(state, valid, terms))
     }
 
     /// The value query's winner for every valid action.
@@ -458,13 +482,13 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         &self,
         state: &[S; STATE],
         valid: ActionSet,
-        overlaps: Option<&[S]>,
+        terms: Option<&[S]>,
     ) -> [Option<Choice<S>>; ACTION] {
         let gamma = self.net.contribution();
-        match overlaps {
-            Some(o) => self
+        match terms {
+            Some(t) => self
                 .net
-                .predict_actions_with_state_overlaps(state, o, valid, &gamma),
+                .predict_actions_with_state_terms(state, t, valid, &gamma),
             None => self.net.predict_actions(state, valid, &gamma),
         }
     }
@@ -497,7 +521,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         rng: &mut R,
     ) -> S {
         self.cache.fill_spare(&self.net, state);
-        let q = self.predict_q(state, valid, Some(self.cache.spare()));
+        let q = self.predict_q(state, valid, Some(self.cache.spare_terms()));
         if !self.td.rule.is_sarsa() {
             return q
                 .iter()
