@@ -148,7 +148,7 @@ impl LearnOutcome {
     /// Every node whose templates this presentation changed. Caches of per-node values (such
     /// as the TD agent's state overlaps) refresh exactly these. A capacity policy that changes
     /// several nodes in one presentation must report all of them here.
-    pub fn changed_nodes(&self) -> impl Iterator<Item = usize> {
+    pub fn changed_nodes(&self) -> impl Iterator<Item = usize> + Clone {
         self.index().into_iter()
     }
 }
@@ -531,92 +531,70 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         gamma: &[S; 3],
         state_term: impl Fn(usize, &Category<S, STATE, ACTION>) -> S,
     ) -> [Option<Choice<S>>; ACTION] {
-        let mut out = [None; ACTION];
-        let x_state = S::norm(state);
-        let uncommitted = self.uncommitted_score([x_state, S::ONE, S::ONE.sat_add(S::ONE)], gamma);
-        // Candidates by node kind. A node whose action template is one-hot on action c (every
-        // TD-FALCON node: it learns one-hot actions with fuzzy AND) scores
-        // T(c) = (state + action) + reward terms, and for every other action the action term is
-        // 0, so T(a) = state + reward terms. The best of those "other" values for action a is
-        // the best over the classes c != a. Nodes with other action templates are scored for
-        // every action. Sums are formed in the same order as `predict`, so the values are
-        // identical to it. Choice values are never negative, so -1 marks an empty slot, and a
-        // strictly larger value replaces a slot's node: ties go to the lowest index.
-        let empty = (S::ZERO.sat_sub(S::ONE), u16::MAX);
-        let mut own = [empty; ACTION];
-        let mut class_best = [empty; ACTION];
-        let mut general = [empty; ACTION];
+        let mut query = ValueQuery::new(self.uncommitted_query_score(state, gamma));
         let cached_action_term = gamma[1] == self.contribution[1];
-        let (with_action, with_reward) = (gamma[1] > S::ZERO, gamma[2] > S::ZERO);
         for (j, node) in self.nodes.iter().enumerate() {
-            let base = state_term(j, node);
-            debug_assert!(base >= S::ZERO);
-            let inv = &node.inverse_denominator;
-            let reward_term =
-                with_reward.then(|| choice_term(gamma[2], S::norm(&node.reward), inv[2]));
-            let plus_reward = |t: S| reward_term.map_or(t, |r| t.sat_add(r));
-            let j = j as u16;
-            let c = usize::from(node.one_hot);
-            if let (Some(own), Some(class)) = (own.get_mut(c), class_best.get_mut(c)) {
-                let t = if !with_action {
-                    base
-                } else if cached_action_term {
-                    base.sat_add(node.action_term)
-                } else {
-                    base.sat_add(choice_term(gamma[1], node.action[c], inv[1]))
-                };
-                let t = plus_reward(t);
-                if t > own.0 {
-                    *own = (t, j);
-                }
-                let t = plus_reward(base);
-                if t > class.0 {
-                    *class = (t, j);
-                }
-            } else {
-                for (slot, &w) in general.iter_mut().zip(&node.action) {
-                    let t = if with_action {
-                        base.sat_add(choice_term(gamma[1], w, inv[1]))
-                    } else {
-                        base
-                    };
-                    let t = plus_reward(t);
-                    if t > slot.0 {
-                        *slot = (t, j);
+            query.add(j, state_term(j, node), node, gamma, cached_action_term);
+        }
+        query.finish(valid)
+    }
+
+    /// The uncommitted node's choice value in the value query for `state`.
+    fn uncommitted_query_score(&self, state: &[S; STATE], gamma: &[S; 3]) -> S {
+        let x_state = S::norm(state);
+        self.uncommitted_score([x_state, S::ONE, S::ONE.sat_add(S::ONE)], gamma)
+    }
+
+    /// Whether the TD agent's cached value queries ([`ValueQuery`]) apply: no prediction
+    /// vigilance (the query is then a pure competition).
+    pub(crate) fn caches_queries(&self) -> bool {
+        !self.params.predict_with_vigilance
+    }
+
+    /// [`Falcon::state_terms`] and the value query for `state` in one pass over the nodes:
+    /// [`ValueQuery::finish`] gives what [`Falcon::predict_actions`] returns with the
+    /// configured contribution vector (when [`Falcon::caches_queries`]).
+    pub(crate) fn state_terms_and_query(
+        &self,
+        state: &[S; STATE],
+        overlaps: &mut [S],
+        terms: &mut [S],
+    ) -> ValueQuery<S, ACTION> {
+        let gamma = &self.contribution;
+        let mut query = ValueQuery::new(self.uncommitted_query_score(state, gamma));
+        let slots = overlaps.iter_mut().zip(terms.iter_mut());
+        for (j, ((o, t), node)) in slots.zip(self.nodes.iter()).enumerate() {
+            *o = S::overlap(state, &node.state);
+            *t = state_term(gamma[0], *o, node);
+            query.add(j, *t, node, gamma, true);
+        }
+        query
+    }
+
+    /// Brings `query` (for the state whose current terms are `terms`) up to date after the
+    /// nodes `changed` changed: a changed node that held no slot enters the slots it now
+    /// qualifies for; if it held one (its value may have fallen), the query is computed again
+    /// from the terms (no template is read).
+    pub(crate) fn refresh_query(
+        &self,
+        query: &mut ValueQuery<S, ACTION>,
+        terms: &[S],
+        changed: impl Iterator<Item = usize>,
+    ) {
+        let gamma = &self.contribution;
+        for j in changed {
+            match (self.nodes.get(j), terms.get(j)) {
+                (Some(node), Some(&t)) if !query.holds(j) => query.add(j, t, node, gamma, true),
+                _ => {
+                    let mut fresh = ValueQuery::new(query.uncommitted);
+                    for (j, (node, &t)) in self.nodes.iter().zip(terms).enumerate() {
+                        fresh.add(j, t, node, gamma, true);
                     }
+                    *query = fresh;
+                    return;
                 }
             }
         }
-        let better = |x: (S, u16), y: (S, u16)| {
-            if y.1 != u16::MAX && (x.1 == u16::MAX || y.0 > x.0 || (y.0 == x.0 && y.1 < x.1)) {
-                y
-            } else {
-                x
-            }
-        };
-        for a in 0..ACTION {
-            if !valid.contains(a) {
-                continue;
-            }
-            let mut best = better(own[a], general[a]);
-            for (c, &b) in class_best.iter().enumerate() {
-                if c != a {
-                    best = better(best, b);
-                }
-            }
-            out[a] = Some(if best.1 != u16::MAX && best.0 >= uncommitted {
-                Choice {
-                    winner: Winner::Committed(usize::from(best.1)),
-                    value: best.0,
-                }
-            } else {
-                Choice {
-                    winner: Winner::Uncommitted,
-                    value: uncommitted,
-                }
-            });
-        }
-        out
     }
 
     /// A learning presentation (spec §4): search, resonance or reset with match tracking,
@@ -1212,6 +1190,131 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             }
         }
         victim.map(|(j, _, _)| j)
+    }
+}
+
+/// The value query of spec §6.2 for one state, before the valid actions are known: for each
+/// action class, the best node of that class with its own action (`own`) and without it
+/// (`class_best`), and per action the best node whose action template is not one-hot
+/// (`general`). Slots hold (T, index); -1 marks an empty slot (choice values are never
+/// negative), and ties go to the lowest index, whatever the order of insertion.
+///
+/// A node whose action template is one-hot on action c (every TD-FALCON node: it learns one-hot
+/// actions with fuzzy AND) scores T(c) = (state + action) + reward terms, and for every other
+/// action the action term is 0, so T(a) = state + reward terms. The best of those "other" values
+/// for action a is the best over the classes c != a. Nodes with other action templates are
+/// scored for every action. Sums are formed in the same order as `predict`, so the values are
+/// identical to it. 3 · ACTION · 8 bytes plus one scalar (124 bytes for the minefield).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ValueQuery<S, const ACTION: usize> {
+    own: [(S, u16); ACTION],
+    class_best: [(S, u16); ACTION],
+    general: [(S, u16); ACTION],
+    uncommitted: S,
+}
+
+/// The index of an empty [`ValueQuery`] slot.
+const EMPTY_SLOT: u16 = u16::MAX;
+
+impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
+    fn new(uncommitted: S) -> Self {
+        let empty = (S::ZERO.sat_sub(S::ONE), EMPTY_SLOT);
+        Self {
+            own: [empty; ACTION],
+            class_best: [empty; ACTION],
+            general: [empty; ACTION],
+            uncommitted,
+        }
+    }
+
+    /// Whether node `j` holds a slot.
+    fn holds(&self, j: usize) -> bool {
+        let j = j as u16;
+        self.own
+            .iter()
+            .chain(&self.class_best)
+            .chain(&self.general)
+            .any(|&(_, i)| i == j)
+    }
+
+    /// Enters node `j`, whose state term is `base`, into the slots it beats. The node's own
+    /// action term is its cached one when `cached_action_term` (γ_2 is the configured one).
+    #[inline(always)]
+    fn add<const STATE: usize>(
+        &mut self,
+        j: usize,
+        base: S,
+        node: &Category<S, STATE, ACTION>,
+        gamma: &[S; 3],
+        cached_action_term: bool,
+    ) {
+        debug_assert!(base >= S::ZERO);
+        let inv = &node.inverse_denominator;
+        let (with_action, with_reward) = (gamma[1] > S::ZERO, gamma[2] > S::ZERO);
+        let reward_term = with_reward.then(|| choice_term(gamma[2], S::norm(&node.reward), inv[2]));
+        let plus_reward = |t: S| reward_term.map_or(t, |r| t.sat_add(r));
+        let j = j as u16;
+        let enter = |slot: &mut (S, u16), t: S| {
+            if t > slot.0 || (t == slot.0 && j < slot.1) {
+                *slot = (t, j);
+            }
+        };
+        let c = usize::from(node.one_hot);
+        if let (Some(own), Some(class)) = (self.own.get_mut(c), self.class_best.get_mut(c)) {
+            let t = if !with_action {
+                base
+            } else if cached_action_term {
+                base.sat_add(node.action_term)
+            } else {
+                base.sat_add(choice_term(gamma[1], node.action[c], inv[1]))
+            };
+            enter(own, plus_reward(t));
+            enter(class, plus_reward(base));
+        } else {
+            for (slot, &w) in self.general.iter_mut().zip(&node.action) {
+                let t = if with_action {
+                    base.sat_add(choice_term(gamma[1], w, inv[1]))
+                } else {
+                    base
+                };
+                enter(slot, plus_reward(t));
+            }
+        }
+    }
+
+    /// The winner and its choice value for every action in `valid` (`None` for the others).
+    pub(crate) fn finish(&self, valid: ActionSet) -> [Option<Choice<S>>; ACTION] {
+        let better = |x: (S, u16), y: (S, u16)| {
+            if y.1 != EMPTY_SLOT && (x.1 == EMPTY_SLOT || y.0 > x.0 || (y.0 == x.0 && y.1 < x.1)) {
+                y
+            } else {
+                x
+            }
+        };
+        let mut out = [None; ACTION];
+        for (a, slot) in out.iter_mut().enumerate() {
+            if !valid.contains(a) {
+                continue;
+            }
+            let mut best = better(self.own[a], self.general[a]);
+            for (c, &b) in self.class_best.iter().enumerate() {
+                if c != a {
+                    best = better(best, b);
+                }
+            }
+            *slot = Some(if best.1 != EMPTY_SLOT && best.0 >= self.uncommitted {
+                Choice {
+                    winner: Winner::Committed(usize::from(best.1)),
+                    value: best.0,
+                }
+            } else {
+                Choice {
+                    winner: Winner::Uncommitted,
+                    value: self.uncommitted,
+                }
+            });
+        }
+        out
     }
 }
 

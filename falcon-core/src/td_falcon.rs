@@ -27,7 +27,7 @@ use rand_core::Rng;
 
 use crate::error::{Channel, Error, InputError};
 use crate::field::{self, ActionSet, InputPolicy, Pattern};
-use crate::network::{Choice, Falcon, LearnOutcome, Winner};
+use crate::network::{Choice, Falcon, LearnOutcome, ValueQuery, Winner};
 use crate::params::{Config, Exploration, QReadout, SarsaMode, TdRule};
 use crate::policy::{self, EpsilonSchedule};
 use crate::scalar::Scalar;
@@ -95,29 +95,41 @@ struct Pending<S, const STATE: usize> {
 }
 
 /// The state overlaps |s ∧ w_j^c1| and state terms of every committed node (see
-/// [`Falcon::state_terms`]), kept between the calls of a step.
+/// [`Falcon::state_terms`]), and the value query of the state, kept between the calls of a step.
 ///
 /// A TD-FALCON step needs the overlaps of the next state s' with every state template three
 /// times: for the TD target's next-state predictions, for the next step's predictions (same
 /// state), and for that step's learning search. The network changes in at most one node per
 /// learning presentation, so the agent computes them once, refreshes the changed nodes after
 /// learning, and reads no state template twice. Two buffers: the values of the current state
-/// and, during `learn`, those of the next one. 16 bytes per node for `f32` and `I16F16`.
+/// and, during `learn`, those of the next one; 16 bytes per node for `f32` and `I16F16`.
+///
+/// The value query of s' (the best node per action, [`ValueQuery`]) is kept as well and
+/// brought up to date for the changed nodes, so the next step's `act` at s' makes no pass over
+/// the nodes at all.
 #[derive(Debug, Clone)]
-struct OverlapCache<S, const STATE: usize, const CAP: usize> {
+struct OverlapCache<S, const STATE: usize, const ACTION: usize, const CAP: usize> {
     overlaps: [[S; CAP]; 2],
     terms: [[S; CAP]; 2],
     current: usize,
     state: Option<[S; STATE]>,
+    /// The value query of the state in `state` (with the current buffer), or of the next state
+    /// (with the spare buffer) between `fill_spare` and `promote` (`query_is_spare`).
+    query: Option<ValueQuery<S, ACTION>>,
+    query_is_spare: bool,
 }
 
-impl<S: Scalar, const STATE: usize, const CAP: usize> OverlapCache<S, STATE, CAP> {
+impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
+    OverlapCache<S, STATE, ACTION, CAP>
+{
     fn new() -> Self {
         Self {
             overlaps: [[S::ZERO; CAP]; 2],
             terms: [[S::ZERO; CAP]; 2],
             current: 0,
             state: None,
+            query: None,
+            query_is_spare: false,
         }
     }
 
@@ -131,34 +143,34 @@ impl<S: Scalar, const STATE: usize, const CAP: usize> OverlapCache<S, STATE, CAP
         })
     }
 
-    /// Computes the values of `state` into buffer `b`.
-    fn fill_buffer<const ACTION: usize>(
-        &mut self,
-        b: usize,
-        net: &Falcon<S, STATE, ACTION, CAP>,
-        state: &[S; STATE],
-    ) {
+    /// The value query of `state`, if it is the cached one.
+    fn query_of(&self, state: &[S; STATE]) -> Option<&ValueQuery<S, ACTION>> {
+        self.query
+            .as_ref()
+            .filter(|_| !self.query_is_spare && self.state.as_ref() == Some(state))
+    }
+
+    /// Computes the values of `state` into buffer `b`, and its value query.
+    fn fill_buffer(&mut self, b: usize, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
+        self.query = None;
+        self.query_is_spare = b != self.current;
         if let (Some(o), Some(t)) = (self.overlaps.get_mut(b), self.terms.get_mut(b)) {
-            net.state_terms(state, o, t);
+            if net.caches_queries() {
+                self.query = Some(net.state_terms_and_query(state, o, t));
+            } else {
+                net.state_terms(state, o, t);
+            }
         }
     }
 
     /// Computes the values of `state` into the current buffer.
-    fn fill<const ACTION: usize>(
-        &mut self,
-        net: &Falcon<S, STATE, ACTION, CAP>,
-        state: &[S; STATE],
-    ) {
+    fn fill(&mut self, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
         self.fill_buffer(self.current, net, state);
         self.state = Some(*state);
     }
 
     /// Computes the values of the next state into the spare buffer.
-    fn fill_spare<const ACTION: usize>(
-        &mut self,
-        net: &Falcon<S, STATE, ACTION, CAP>,
-        state: &[S; STATE],
-    ) {
+    fn fill_spare(&mut self, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
         self.fill_buffer(1 - self.current, net, state);
     }
 
@@ -167,15 +179,16 @@ impl<S: Scalar, const STATE: usize, const CAP: usize> OverlapCache<S, STATE, CAP
         &self.terms[1 - self.current]
     }
 
-    /// After learning: refreshes the changed nodes in the spare buffer and makes it current.
-    fn promote<const ACTION: usize>(
+    /// After learning: refreshes the changed nodes in the spare buffer and the value query,
+    /// and makes the spare buffer current.
+    fn promote(
         &mut self,
         net: &Falcon<S, STATE, ACTION, CAP>,
         state: &[S; STATE],
-        changed: impl Iterator<Item = usize>,
+        changed: impl Iterator<Item = usize> + Clone,
     ) {
         let spare = 1 - self.current;
-        for j in changed {
+        for j in changed.clone() {
             let (o, t) = net.state_term(j, state);
             if let (Some(os), Some(ts)) = (
                 self.overlaps[spare].get_mut(j),
@@ -185,8 +198,21 @@ impl<S: Scalar, const STATE: usize, const CAP: usize> OverlapCache<S, STATE, CAP
                 *ts = t;
             }
         }
+        match &mut self.query {
+            Some(query) if self.query_is_spare => {
+                net.refresh_query(query, &self.terms[spare], changed)
+            }
+            _ => self.query = None,
+        }
+        self.query_is_spare = false;
         self.current = spare;
         self.state = Some(*state);
+    }
+
+    /// Forgets everything.
+    fn clear(&mut self) {
+        self.state = None;
+        self.query = None;
     }
 }
 
@@ -232,7 +258,7 @@ pub struct TdFalcon<S: Scalar, const STATE: usize, const ACTION: usize, const CA
     pending: Option<Pending<S, STATE>>,
     next_action: Option<usize>,
     stats: TdStats,
-    cache: OverlapCache<S, STATE, CAP>,
+    cache: OverlapCache<S, STATE, ACTION, CAP>,
 }
 
 impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
@@ -351,7 +377,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         if self.cache.of(&state).is_none() {
             self.cache.fill(&self.net, &state);
         }
-        let choices = self.choices(&state, valid, self.cache.of(&state).map(|(_, t)| t));
+        let choices = match self.cache.query_of(&state) {
+            Some(query) => query.finish(valid),
+            None => self.choices(&state, valid, self.cache.of(&state).map(|(_, t)| t)),
+        };
         let q = self.q_of(&choices);
         let action = match self.next_action.take().filter(|&a| valid.contains(a)) {
             Some(a) => a,
@@ -434,7 +463,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         };
         match next_state {
             Some(s) => self.cache.promote(&self.net, &s, outcome.changed_nodes()),
-            None => self.cache.state = None,
+            None => self.cache.clear(),
         }
         if let LearnOutcome::Resonated { index } = outcome {
             self.net.reinforce(index);
@@ -521,7 +550,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         rng: &mut R,
     ) -> S {
         self.cache.fill_spare(&self.net, state);
-        let q = self.predict_q(state, valid, Some(self.cache.spare_terms()));
+        let q = match self.cache.query.filter(|_| self.cache.query_is_spare) {
+            Some(query) => self.q_of(&query.finish(valid)),
+            None => self.predict_q(state, valid, Some(self.cache.spare_terms())),
+        };
         if !self.td.rule.is_sarsa() {
             return q
                 .iter()
