@@ -79,10 +79,14 @@ fn check_value(
     index: usize,
     policy: InputPolicy,
 ) -> Result<f32, InputError> {
-    if !value.is_finite() {
+    // On the bits, so that a core without an FPU needs no floating-point comparison: the
+    // exponent is all ones for NaN and the infinities, and a non-negative float lies in
+    // [0, 1] exactly when its bits are at most those of 1.0 (-0.0 is in range too).
+    let bits = value.to_bits();
+    if bits & 0x7FFF_FFFF >= 0x7F80_0000 {
         return Err(InputError::NonFinite { channel, index });
     }
-    if (0.0..=1.0).contains(&value) {
+    if bits <= 1.0f32.to_bits() || bits == (-0.0f32).to_bits() {
         return Ok(value);
     }
     match policy {

@@ -1498,9 +1498,21 @@ fn passes<S: Scalar>(overlap: &[S; 3], x_norms: &[S; 3], rho: &[S; 3]) -> bool {
 }
 
 /// w ← (1 − β)w + β(x ∧ w), Eq. (4). Returns whether any weight changed.
+///
+/// With β = 1 (fast learning, the default) this is w ← x ∧ w: 0·w + 1·m is exactly m for both
+/// scalars (the sum's sign of zero aside, which the final clamp makes +0 either way), so no
+/// product is computed.
 fn learn_channel<S: Scalar>(w: &mut [S], x: &[S], beta: S) -> bool {
-    let keep = S::ONE.sat_sub(beta);
     let mut changed = false;
+    if beta == S::ONE {
+        for (wi, &xi) in w.iter_mut().zip(x) {
+            let old = *wi;
+            *wi = xi.fuzzy_and(old).clamp01();
+            changed |= *wi != old;
+        }
+        return changed;
+    }
+    let keep = S::ONE.sat_sub(beta);
     for (wi, &xi) in w.iter_mut().zip(x) {
         let old = *wi;
         // Exactly, (1 − β)w + β(x ∧ w) ≤ w; the two rounded products can sum to one unit

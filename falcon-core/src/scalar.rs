@@ -289,6 +289,52 @@ mod fixed_point {
         }
     }
 
+    /// The raw I16F16 value nearest to `value` (ties to even), saturated; NaN gives 0. This is
+    /// `I16F16::saturating_from_num` (`tests::conversion_from_f32_is_the_crate_s`), computed on
+    /// the bits with integer operations only: a core without an FPU converts every input with
+    /// it.
+    fn raw_from_f32(value: f32) -> i32 {
+        let bits = value.to_bits();
+        let negative = bits >> 31 != 0;
+        let exponent = ((bits >> 23) & 0xFF) as i32;
+        let fraction = bits & 0x7F_FFFF;
+        if exponent == 0xFF && fraction != 0 {
+            return 0; // NaN
+        }
+        // value = ±m·2^e, normal or subnormal; the raw value is m·2^(e + 16).
+        let (m, e) = if exponent == 0 {
+            (fraction, -149)
+        } else {
+            (fraction | 0x80_0000, exponent - 150)
+        };
+        let shift = e + 16;
+        let magnitude: u32 = if shift >= 8 {
+            // m ≥ 2^23 (normal), so m·2^shift ≥ 2^31: saturated (exactly 2^31 for −32768).
+            if m == 0x80_0000 && shift == 8 {
+                1 << 31
+            } else {
+                u32::MAX
+            }
+        } else if shift >= 0 {
+            m << shift
+        } else if shift < -25 {
+            0 // below a quarter of the resolution
+        } else {
+            let s = (-shift) as u32;
+            let (q, rem, half) = (m >> s, m & ((1 << s) - 1), 1 << (s - 1));
+            q + u32::from(rem > half || (rem == half && q & 1 == 1))
+        };
+        if negative {
+            if magnitude >= 1 << 31 {
+                i32::MIN
+            } else {
+                -(magnitude as i32)
+            }
+        } else {
+            i32::try_from(magnitude).unwrap_or(i32::MAX)
+        }
+    }
+
     macro_rules! fixed_scalar {
         ($t:ty, $name:literal) => {
             impl Scalar for $t {
@@ -296,13 +342,11 @@ mod fixed_point {
                 const ONE: Self = <$t>::ONE;
                 const NAME: &'static str = $name;
 
+                /// Rounds to nearest, ties to even, as `saturating_from_num` (on the bits:
+                /// [`raw_from_f32`]).
                 #[inline]
                 fn from_f32(value: f32) -> Self {
-                    if value.is_nan() {
-                        <$t>::ZERO
-                    } else {
-                        <$t>::saturating_from_num(value)
-                    }
+                    <$t>::from_bits(raw_from_f32(value))
                 }
                 #[inline]
                 fn to_f32(self) -> f32 {
@@ -372,6 +416,45 @@ mod fixed_point {
             assert_eq!(I16F16::from_f32(f32::INFINITY), I16F16::MAX);
             assert_eq!(I16F16::from_f32(1.0), I16F16::ONE);
             assert_eq!(I16F16::from_f32(1e9).exp(), I16F16::MAX);
+        }
+
+        #[test]
+        fn conversion_from_f32_is_the_crate_s() {
+            let reference = |v: f32| {
+                if v.is_nan() {
+                    0
+                } else {
+                    I16F16::saturating_from_num(v).to_bits()
+                }
+            };
+            let check = |bits: u32| {
+                let v = f32::from_bits(bits);
+                assert_eq!(raw_from_f32(v), reference(v), "{v:e} ({bits:#x})");
+            };
+            // Every exponent, with fractions around the rounding points (ties, ±1 unit).
+            for sign in [0, 1u32 << 31] {
+                for exponent in 0..=255u32 {
+                    for low in 0..64u32 {
+                        for high in [0, 1, 0x3F_0000, 0x40_0000, 0x7F_0000] {
+                            let fraction = (high | low | (low << 7) | (low << 13)) & 0x7F_FFFF;
+                            check(sign | exponent << 23 | fraction);
+                            check(sign | exponent << 23 | (0x7F_FFFF - fraction));
+                        }
+                    }
+                }
+            }
+            // A stride through every bit pattern.
+            for bits in (0..=u32::MAX).step_by(9973) {
+                check(bits);
+            }
+            // Every value of [0, 1] near the resolution's ties.
+            for raw in 0..=65536u32 {
+                let v = raw as f32 / 65536.0;
+                for d in -3i32..=3 {
+                    check(v.to_bits().wrapping_add_signed(d));
+                    check((v + 0.5 / 65536.0).to_bits().wrapping_add_signed(d));
+                }
+            }
         }
 
         #[test]
