@@ -234,6 +234,7 @@ struct Twins<S, const CAP: usize> {
 }
 
 impl<S: Scalar, const CAP: usize> Twins<S, CAP> {
+    #[inline(always)]
     fn new() -> Self {
         Self {
             partner: [UNKNOWN_TWIN; CAP],
@@ -295,6 +296,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     pub const CAPACITY: usize = CAP;
 
     /// An empty network (only the uncommitted node) with the given parameters.
+    #[inline(always)]
     pub fn new(config: &Config) -> Self {
         const {
             assert!(
@@ -563,8 +565,13 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let gamma = &self.contribution;
         let mut query = ValueQuery::new(self.uncommitted_query_score(state, gamma));
         let slots = overlaps.iter_mut().zip(terms.iter_mut());
+        let unit = in_unit_range(state);
         for (j, ((o, t), node)) in slots.zip(self.nodes.iter()).enumerate() {
-            *o = S::overlap(state, &node.state);
+            *o = if unit {
+                S::unit_overlap(state, &node.state)
+            } else {
+                S::overlap(state, &node.state)
+            };
             *t = state_term(gamma[0], *o, node);
             query.add(j, *t, node, gamma, true);
         }
@@ -772,7 +779,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 vigilance[0] = m1.sat_add(self.params.match_tracking).fuzzy_and(S::ONE);
                 threshold = vigilance[0].sat_mul(input_norms[0]);
                 if let Some(list) = &mut candidates {
-                    list.retain_state_at_least(threshold);
+                    list.retain(|k| {
+                        let node = self.nodes.get(k);
+                        let o = cached(cache, k)
+                            .or_else(|| node.map(|n| S::overlap(&pattern.state, &n.state)));
+                        o.is_some_and(|o| o >= threshold)
+                    });
                 }
             }
             previous = Some((choice.value, j));
@@ -830,7 +842,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 }
             };
             if t >= uncommitted && after(previous, t, j) {
-                list.push(t, j, o_state);
+                list.push(t, j);
             }
         }
         list
@@ -1319,12 +1331,11 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
 }
 
 /// The nodes a learning search may still visit (see [`Falcon::learn`]'s search): their choice
-/// values, indices and state overlaps, in no particular order. A stack buffer of 10 bytes per
-/// node for `f32` and `I16F16`.
+/// values and indices, in no particular order. A stack buffer of 6 bytes per node for `f32` and
+/// `I16F16`.
 struct Candidates<S, const CAP: usize> {
     value: heapless::Vec<S, CAP, u16>,
     index: heapless::Vec<u16, CAP, u16>,
-    state_overlap: heapless::Vec<S, CAP, u16>,
     uncommitted: S,
 }
 
@@ -1333,16 +1344,14 @@ impl<S: Scalar, const CAP: usize> Candidates<S, CAP> {
         Self {
             value: heapless::Vec::new(),
             index: heapless::Vec::new(),
-            state_overlap: heapless::Vec::new(),
             uncommitted,
         }
     }
 
-    fn push(&mut self, t: S, j: usize, state_overlap: S) {
+    fn push(&mut self, t: S, j: usize) {
         // Cannot fail: there are at most CAP nodes.
         let _ = self.value.push(t);
         let _ = self.index.push(j as u16);
-        let _ = self.state_overlap.push(state_overlap);
     }
 
     /// Removes and returns the first candidate in search order (the largest T, ties by the
@@ -1362,23 +1371,21 @@ impl<S: Scalar, const CAP: usize> Candidates<S, CAP> {
         };
         self.value.swap_remove(p);
         self.index.swap_remove(p);
-        self.state_overlap.swap_remove(p);
         Choice {
             winner: Winner::Committed(usize::from(j)),
             value: t,
         }
     }
 
-    /// Drops the candidates whose state overlap is below `threshold`.
-    fn retain_state_at_least(&mut self, threshold: S) {
+    /// Keeps the candidates j for which `keep(j)`.
+    fn retain(&mut self, keep: impl Fn(usize) -> bool) {
         let mut p = 0;
-        while p < self.value.len() {
-            if self.state_overlap[p] < threshold {
+        while p < self.index.len() {
+            if keep(usize::from(self.index[p])) {
+                p += 1;
+            } else {
                 self.value.swap_remove(p);
                 self.index.swap_remove(p);
-                self.state_overlap.swap_remove(p);
-            } else {
-                p += 1;
             }
         }
     }
@@ -1411,6 +1418,12 @@ fn keep_first_max<S: Scalar>(slot: &mut Option<(S, usize)>, t: S, j: usize) {
     if slot.is_none_or(|(best, _)| t > best) {
         *slot = Some((t, j));
     }
+}
+
+/// Whether every value of `x` lies in `[0, 1]`, as the templates' do: then
+/// [`Scalar::unit_overlap`] applies (inputs that came through [`crate::field`] always do).
+fn in_unit_range<S: Scalar>(x: &[S]) -> bool {
+    x.len() < 32768 && x.iter().all(|&v| v >= S::ZERO && v <= S::ONE)
 }
 
 /// The action a if `action` is exactly the one-hot vector of a (1 at a, 0 elsewhere).

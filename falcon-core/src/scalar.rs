@@ -149,6 +149,19 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
         Self::lane_sum(n, |i| x[i].fuzzy_and(w[i]))
     }
 
+    /// [`Scalar::overlap`] of two vectors whose values all lie in `[0, 1]` (at most 32767 of
+    /// them), the same value.
+    ///
+    /// Such terms sum to less than the range of either type, so a saturating sum of them never
+    /// saturates: for `I16F16` the sum is exact integer addition, which does not depend on the
+    /// order of the terms, and runs in one accumulator with plain adds (on a Cortex-M0 a
+    /// saturating add needs an overflow test and a branch per term). `f32` keeps the four-lane
+    /// order, on which its rounding depends.
+    #[inline(always)]
+    fn unit_overlap(x: &[Self], w: &[Self]) -> Self {
+        Self::overlap(x, w)
+    }
+
     /// The sum of `term(0) .. term(n - 1)` in the four-lane order of [`Scalar::overlap`].
     ///
     /// [`Scalar::norm`] and [`Scalar::overlap`] share this order on purpose: for a template
@@ -394,6 +407,17 @@ mod fixed_point {
                 #[inline]
                 fn exp(self) -> Self {
                     Self::from_f32(libm::expf(self.to_f32()))
+                }
+                #[inline(always)]
+                fn unit_overlap(x: &[Self], w: &[Self]) -> Self {
+                    debug_assert!(x.len() < 32768 && x.len() == w.len());
+                    let mut sum = 0i32;
+                    for (a, b) in x.iter().zip(w) {
+                        debug_assert!(*a >= <$t>::ZERO && *a <= <$t>::ONE);
+                        debug_assert!(*b >= <$t>::ZERO && *b <= <$t>::ONE);
+                        sum = sum.wrapping_add(a.to_bits().min(b.to_bits()));
+                    }
+                    <$t>::from_bits(sum)
                 }
             }
         };

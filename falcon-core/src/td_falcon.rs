@@ -122,6 +122,7 @@ struct OverlapCache<S, const STATE: usize, const ACTION: usize, const CAP: usize
 impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     OverlapCache<S, STATE, ACTION, CAP>
 {
+    #[inline(always)]
     fn new() -> Self {
         Self {
             overlaps: [[S::ZERO; CAP]; 2],
@@ -265,6 +266,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     TdFalcon<S, STATE, ACTION, CAP>
 {
     /// An agent with an empty network.
+    #[inline(always)]
     pub fn new(config: &Config) -> Self {
         let p = config.params();
         let t = &p.td;
