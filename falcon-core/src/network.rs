@@ -566,14 +566,30 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let mut query = ValueQuery::new(self.uncommitted_query_score(state, gamma));
         let slots = overlaps.iter_mut().zip(terms.iter_mut());
         let unit = in_unit_range(state);
+        // The common case (γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
+        // order, so a strictly larger value replaces a slot's node.
+        let plain = gamma[1] > S::ZERO && gamma[2] == S::ZERO;
         for (j, ((o, t), node)) in slots.zip(self.nodes.iter()).enumerate() {
             *o = if unit {
                 S::unit_overlap(state, &node.state)
             } else {
                 S::overlap(state, &node.state)
             };
-            *t = state_term(gamma[0], *o, node);
-            query.add(j, *t, node, gamma, true);
+            let base = state_term(gamma[0], *o, node);
+            *t = base;
+            let c = usize::from(node.one_hot);
+            match (query.own.get_mut(c), query.class_best.get_mut(c)) {
+                (Some(own), Some(class)) if plain => {
+                    let t = base.sat_add(node.action_term);
+                    if t > own.0 {
+                        *own = (t, j as u16);
+                    }
+                    if base > class.0 {
+                        *class = (base, j as u16);
+                    }
+                }
+                _ => query.add(j, base, node, gamma, true),
+            }
         }
         query
     }
@@ -870,9 +886,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// The agents call it once per sense-act-learn step.
     pub fn end_step(&mut self) {
         let delta = self.params.decay;
+        // δ and c lie in [0, 1], so δ·c ≤ c (rounded too: c is representable) and
+        // c − δ·c lies in [0, c]: no clamp is needed.
         for node in self.nodes.iter_mut() {
             let c = node.confidence;
-            node.confidence = c.sat_sub(delta.sat_mul(c)).clamp01();
+            node.confidence = c.sat_sub(delta.sat_mul(c));
+            debug_assert!(node.confidence >= S::ZERO && node.confidence <= c);
         }
         self.clock = self.clock.wrapping_add(1);
     }

@@ -284,8 +284,12 @@ mod fixed_point {
         let (ah, al, bh, bl) = (a >> 16, a & 0xFFFF, b >> 16, b & 0xFFFF);
         // ≤ (2^16 − 1)² + 2^15 < 2^32.
         let low = (al * bl + 0x8000) >> 16;
-        if ah | bh == 0 {
-            return low as i32;
+        // One operand below 1: a_h·b_l + low ≤ (2^15 − 1)(2^16 − 1) + 2^16 − 1 < 2^31.
+        if bh == 0 {
+            return (ah * bl + low) as i32;
+        }
+        if ah == 0 {
+            return (al * bh + low) as i32;
         }
         let high = ah * bh;
         if high >= 0x8000 {
