@@ -608,16 +608,23 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         for j in changed {
             match (self.nodes.get(j), terms.get(j)) {
                 (Some(node), Some(&t)) if !query.holds(j) => query.add(j, t, node, gamma, true),
+                (Some(node), Some(&t)) if query.keeps(j, t, node, gamma) => {}
                 _ => {
-                    let mut fresh = ValueQuery::new(query.uncommitted);
-                    for (j, (node, &t)) in self.nodes.iter().zip(terms).enumerate() {
-                        fresh.add(j, t, node, gamma, true);
-                    }
-                    *query = fresh;
+                    *query = self.query_from_terms(query.uncommitted, terms);
                     return;
                 }
             }
         }
+        debug_assert_eq!(*query, self.query_from_terms(query.uncommitted, terms));
+    }
+
+    /// The value query from the state terms of every node (uncommitted value `uncommitted`).
+    fn query_from_terms(&self, uncommitted: S, terms: &[S]) -> ValueQuery<S, ACTION> {
+        let mut query = ValueQuery::new(uncommitted);
+        for (j, (node, &t)) in self.nodes.iter().zip(terms).enumerate() {
+            query.add(j, t, node, &self.contribution, true);
+        }
+        query
     }
 
     /// A learning presentation (spec §4): search, resonance or reset with match tracking,
@@ -1266,6 +1273,48 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
             .chain(&self.class_best)
             .chain(&self.general)
             .any(|&(_, i)| i == j)
+    }
+
+    /// Whether node `j`, which holds a slot, still holds exactly those of its slots with its
+    /// new state term `base` when its values did not fall: then the slots take the new values
+    /// and the query is up to date (every other node's value was at most the old one, and an
+    /// equal one had a higher index). Only for a one-hot node with γ_3 = 0 whose slots are
+    /// those of its own class; otherwise `false` (recompute).
+    fn keeps<const STATE: usize>(
+        &mut self,
+        j: usize,
+        base: S,
+        node: &Category<S, STATE, ACTION>,
+        gamma: &[S; 3],
+    ) -> bool {
+        let c = usize::from(node.one_hot);
+        let ju = j as u16;
+        if gamma[2] > S::ZERO || c >= ACTION || self.general.iter().any(|&(_, i)| i == ju) {
+            return false;
+        }
+        let foreign =
+            |slots: &[(S, u16)]| slots.iter().enumerate().any(|(k, s)| k != c && s.1 == ju);
+        if foreign(&self.own) || foreign(&self.class_best) {
+            return false; // the node changed its class
+        }
+        let own_t = if gamma[1] > S::ZERO {
+            base.sat_add(node.action_term)
+        } else {
+            base
+        };
+        let (own, class) = (self.own[c], self.class_best[c]);
+        let own_ok = own.1 != ju || own_t >= own.0;
+        let class_ok = class.1 != ju || base >= class.0;
+        if !(own_ok && class_ok) {
+            return false;
+        }
+        // Enter the new values (a slot it did not hold: the usual rule).
+        for (slot, t) in [(&mut self.own[c], own_t), (&mut self.class_best[c], base)] {
+            if slot.1 == ju || t > slot.0 || (t == slot.0 && ju < slot.1) {
+                *slot = (t, ju);
+            }
+        }
+        true
     }
 
     /// Enters node `j`, whose state term is `base`, into the slots it beats. The node's own

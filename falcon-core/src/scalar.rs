@@ -230,6 +230,18 @@ impl Scalar for f32 {
     fn exp(self) -> Self {
         libm::expf(self)
     }
+    /// The four-lane sum of [`Scalar::overlap`], with each minimum taken as `x < w ? x : w`
+    /// instead of `w < x ? w : x`. The two differ only in the sign of a zero (x = −0, w = +0),
+    /// and a lane sum, which starts at +0, is the same either way. The form lets the compiler
+    /// overwrite the freshly loaded weight instead of copying the input first (one instruction
+    /// less per weight on a Cortex-M4F, which has no `vmin`).
+    #[inline(always)]
+    fn unit_overlap(x: &[Self], w: &[Self]) -> Self {
+        debug_assert_eq!(x.len(), w.len());
+        let n = x.len().min(w.len());
+        let (x, w) = (&x[..n], &w[..n]);
+        Self::lane_sum(n, |i| if x[i] < w[i] { x[i] } else { w[i] })
+    }
 }
 
 #[cfg(feature = "fixed")]
