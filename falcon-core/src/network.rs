@@ -780,7 +780,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 }
             };
             let Winner::Committed(j) = choice.winner else {
-                return self.commit(pattern);
+                return self.commit(pattern, cache);
             };
             let o = self.overlaps(j, pattern, cache);
             if passes(&o, &input_norms, &vigilance) {
@@ -1000,8 +1000,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         )
     }
 
-    /// The uncommitted node won: commit the pattern, or apply the capacity policy.
-    fn commit(&mut self, pattern: &Pattern<S, STATE, ACTION>) -> LearnOutcome {
+    /// The uncommitted node won: commit the pattern, or apply the capacity policy. `cache`, if
+    /// given, holds the pattern's state overlaps with every node (as the search used them).
+    fn commit(&mut self, pattern: &Pattern<S, STATE, ACTION>, cache: Option<&[S]>) -> LearnOutcome {
         let fresh = self.fresh_node(pattern);
         let index = self.nodes.len();
         if self.nodes.push(fresh).is_ok() {
@@ -1011,9 +1012,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let victim = match self.params.on_capacity {
             CapacityPolicy::RefuseToLearn => None,
             CapacityPolicy::EvictLowestConfidence => self.eviction_victim(),
-            CapacityPolicy::EvictRedundant => return self.evict_redundant(pattern),
+            CapacityPolicy::EvictRedundant => return self.evict_redundant(pattern, cache),
         };
-        self.evict(victim, pattern)
+        self.evict(victim, pattern, None)
     }
 
     /// Writes `pattern` over node `victim`, or drops it if there is none.
@@ -1021,6 +1022,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         &mut self,
         victim: Option<usize>,
         pattern: &Pattern<S, STATE, ACTION>,
+        cache: Option<&[S]>,
     ) -> LearnOutcome {
         let Some(index) = victim else {
             self.stats.drops = self.stats.drops.saturating_add(1);
@@ -1030,14 +1032,18 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         self.write_node(index, pattern);
         self.stats.evictions = self.stats.evictions.saturating_add(1);
         if self.params.on_capacity == CapacityPolicy::EvictRedundant {
-            self.twins_insert(index);
+            self.twins_insert(index, cache);
         }
         LearnOutcome::Evicted { index, confidence }
     }
 
     /// [`CapacityPolicy::EvictRedundant`] (see the module docs).
-    fn evict_redundant(&mut self, pattern: &Pattern<S, STATE, ACTION>) -> LearnOutcome {
-        let absorber = self.closest_absorber(pattern);
+    fn evict_redundant(
+        &mut self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        cache: Option<&[S]>,
+    ) -> LearnOutcome {
+        let absorber = self.closest_absorber(pattern, cache);
         let pair = self.closest_pair();
         if CAP <= 256 {
             debug_assert_eq!(pair, self.closest_pair_by_search(), "twins out of date");
@@ -1050,7 +1056,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         }
         let victim = pair.and_then(|(a, b, _)| self.pair_victim(a, b));
         match (victim, absorber) {
-            (Some(v), _) => self.evict(Some(v), pattern),
+            (Some(v), _) => self.evict(Some(v), pattern, cache),
             // Both nodes of the pair were used in this step.
             (None, Some((j, _))) => {
                 self.learn_template(j, pattern);
@@ -1058,7 +1064,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             }
             (None, None) => {
                 let victim = self.eviction_victim();
-                self.evict(victim, pattern)
+                self.evict(victim, pattern, cache)
             }
         }
     }
@@ -1069,20 +1075,28 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         twin_overlap(
             &self.params.vigilance,
             (&na.state, &na.action, &na.reward),
+            na.one_hot_action(),
             nb,
+            None,
         )
     }
 
     /// The closest node compatible with `pattern` whose value w_3,1 is at least the pattern's
-    /// (ties: the lowest index), and their overlap.
-    fn closest_absorber(&self, pattern: &Pattern<S, STATE, ACTION>) -> Option<(usize, S)> {
+    /// (ties: the lowest index), and their overlap; `cache` holds the pattern's state overlaps.
+    fn closest_absorber(
+        &self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        cache: Option<&[S]>,
+    ) -> Option<(usize, S)> {
         let x = (&pattern.state, &pattern.action, &pattern.reward);
+        let class = sole_nonzero(&pattern.action);
         let mut best: Option<(S, usize)> = None;
         for (j, node) in self.nodes.iter().enumerate() {
             if pattern.reward[0] > node.reward[0] {
                 continue;
             }
-            if let Some(o) = twin_overlap(&self.params.vigilance, x, node) {
+            let known = cached(cache, j);
+            if let Some(o) = twin_overlap(&self.params.vigilance, x, class, node, known) {
                 keep_first_max(&mut best, o, j);
             }
         }
@@ -1130,10 +1144,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             return;
         };
         let x = (&node.state, &node.action, &node.reward);
+        let class = node.one_hot_action();
         let mut best: Option<(S, usize)> = None;
         for (m, other) in self.nodes.iter().enumerate() {
             if m != k
-                && let Some(o) = twin_overlap(&self.params.vigilance, x, other)
+                && let Some(o) = twin_overlap(&self.params.vigilance, x, class, other, None)
             {
                 keep_first_max(&mut best, o, m);
             }
@@ -1142,19 +1157,22 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 
     /// Node `v` was just written: searches its twin and makes it the twin of every node it is
-    /// closer to than that node's twin.
-    fn twins_insert(&mut self, v: usize) {
+    /// closer to than that node's twin. `cache`, if given, holds the state overlaps of node v's
+    /// new state template (the pattern's state) with every other node.
+    fn twins_insert(&mut self, v: usize, cache: Option<&[S]>) {
         let Some(node) = self.nodes.get(v) else {
             return;
         };
         let x = (&node.state, &node.action, &node.reward);
+        let class = node.one_hot_action();
         let twins = &mut self.twins;
         let mut best: Option<(S, usize)> = None;
         for (m, other) in self.nodes.iter().enumerate() {
             if m == v {
                 continue;
             }
-            let Some(o) = twin_overlap(&self.params.vigilance, x, other) else {
+            let Some(o) = twin_overlap(&self.params.vigilance, x, class, other, cached(cache, m))
+            else {
                 continue;
             };
             keep_first_max(&mut best, o, m);
@@ -1471,13 +1489,34 @@ fn after<S: Scalar>(previous: Option<(S, usize)>, t: S, j: usize) -> bool {
 /// The state overlap |a_1 ∧ b_1| of two sets of templates if they are compatible (see the
 /// module docs on capacity): their action and reward templates overlap by at least the baseline
 /// vigilance ρ̄_2 and ρ̄_3.
+///
+/// `a_class` is the action whose weight is a's only nonzero action weight, if there is one,
+/// and `state_overlap` the state overlap if it is known. When both action templates have a
+/// single nonzero weight their overlap is the smaller of the two weights of a common action,
+/// or 0: the comparison with ρ̄_2 needs no sum.
 fn twin_overlap<S: Scalar, const STATE: usize, const ACTION: usize>(
     rho: &[S; 3],
     a: (&[S; STATE], &[S; ACTION], &[S; 2]),
+    a_class: Option<usize>,
     b: &Category<S, STATE, ACTION>,
+    state_overlap: Option<S>,
 ) -> Option<S> {
-    let compatible = S::overlap(a.1, &b.action) >= rho[1] && S::overlap(a.2, &b.reward) >= rho[2];
-    compatible.then(|| S::overlap(a.0, &b.state))
+    let action = match (a_class, b.one_hot_action()) {
+        (Some(c), Some(d)) if c == d => a.1[c].fuzzy_and(b.action[c]),
+        (Some(_), Some(_)) => S::ZERO,
+        _ => S::overlap(a.1, &b.action),
+    };
+    let compatible = action >= rho[1] && S::overlap(a.2, &b.reward) >= rho[2];
+    compatible.then(|| state_overlap.unwrap_or_else(|| S::overlap(a.0, &b.state)))
+}
+
+/// The index of the only nonzero value of `v`, if there is exactly one.
+fn sole_nonzero<S: Scalar>(v: &[S]) -> Option<usize> {
+    let mut nonzero = v.iter().enumerate().filter(|(_, x)| **x != S::ZERO);
+    match (nonzero.next(), nonzero.next()) {
+        (Some((c, _)), None) => Some(c),
+        _ => None,
+    }
 }
 
 /// Keeps the first (lowest-index) maximum: replaces `slot` only by a strictly larger value.
