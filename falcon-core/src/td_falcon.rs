@@ -656,6 +656,53 @@ mod tests {
         }
     }
 
+    /// The value query the agent keeps across steps (updated for the changed node only) is
+    /// the one a fresh query computes, on a full network whose capacity policy rewrites nodes.
+    #[test]
+    fn kept_value_query_equals_a_fresh_one() {
+        let mut p = Params::delayed_reward();
+        p.vigilance = [0.9, 0.2, 0.5];
+        let mut a = TdFalcon::<f32, 4, 3, 6>::new(&p.check().unwrap());
+        let mut rng = Pcg32::seed_from_u64(3);
+        let mut seed = 17u32;
+        let mut next = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / 16_777_216.0
+        };
+        let (mut kept, mut rewritten) = (0, 0);
+        let mut s = [0.5, 0.5, 1.0, 0.0];
+        for step in 0..3000 {
+            a.act(&s, ActionSet::all(3), &mut rng).unwrap();
+            let x = next();
+            let s2 = [x, 1.0 - x, (step % 2) as f32, ((step + 1) % 2) as f32];
+            let r = a.learn(
+                next(),
+                Next::Continue {
+                    state: &s2,
+                    valid: ActionSet::all(3),
+                },
+                &mut rng,
+            );
+            if matches!(
+                r.unwrap().outcome,
+                LearnOutcome::Evicted { .. } | LearnOutcome::Merged { .. }
+            ) {
+                rewritten += 1;
+            }
+            let gamma = a.network().contribution();
+            let fresh = a.network().predict_actions(&s2, ActionSet::all(3), &gamma);
+            if let Some(q) = a.cache.query_of(&s2) {
+                kept += 1;
+                assert_eq!(q.finish(ActionSet::all(3)), fresh, "step {step}");
+            }
+            s = s2;
+        }
+        assert!(
+            kept > 2900 && rewritten > 100,
+            "{kept} kept, {rewritten} rewritten"
+        );
+    }
+
     #[test]
     fn bad_inputs_change_nothing() {
         let mut a = agent(TdRule::BoundedQLearning);
