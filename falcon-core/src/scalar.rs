@@ -371,8 +371,8 @@ mod fixed_point {
                 const ONE: Self = <$t>::ONE;
                 const NAME: &'static str = $name;
 
-                /// Rounds to nearest, ties to even, as `saturating_from_num` (on the bits:
-                /// [`raw_from_f32`]).
+                /// Rounds to nearest, ties to even, as `saturating_from_num`, computed on the
+                /// bits with integer operations (no soft-float call on a core without an FPU).
                 #[inline]
                 fn from_f32(value: f32) -> Self {
                     <$t>::from_bits(raw_from_f32(value))
