@@ -50,14 +50,20 @@
 //! ## Memory
 //!
 //! A network is a value of fixed size: `Falcon<S, STATE, ACTION, CAP>` stores `CAP` category nodes
-//! inline, each `STATE + ACTION + 2` template values plus a confidence (one `S`) and a last-used
-//! step (`u32`). For the minefield (18 state values, 5 actions) with `f32`, a node is
-//! 25 · 4 + 4 + 4 = 108 bytes. The rest of the network is a constant: the node count (`u16`),
-//! the converted parameters, the contribution vector, the step clock and four counters. The
-//! capacity policy adds each node's *twin* (its closest compatible node: an index, `u16`, and
-//! an overlap, one `S`; see [`network`]), 6 bytes per node for `f32`. The
-//! agents add their cached state and parameters. The sizes are checked by a test in
-//! `network.rs` (`memory_is_weights_plus_a_constant`) and listed in the README.
+//! inline, each `STATE + ACTION + 2` template values, its three inverse choice denominators and
+//! the cached action term of its one-hot action (one `S` each), the one-hot action's index
+//! (`u8`, padded), a confidence (one `S`) and a last-used step (`u32`). For the minefield
+//! (18 state values, 5 actions) with `f32` or `I16F16`, a node is
+//! 25 · 4 + 3 · 4 + 4 + 4 + 4 + 4 = 128 bytes. The rest of the network is a constant: the node
+//! count (`u16`), the converted parameters, the contribution vector, the step clock and four
+//! counters. The capacity policy adds each node's *twin* (its closest compatible node: an
+//! index, `u16`, and an overlap, one `S`; see [`network`]), 6 bytes per node. `TdFalcon` adds
+//! 16 bytes per node (the state overlaps and state terms of the current and the next state, see
+//! [`network`] on the work per step) and a constant (its parameters, the pending step and the
+//! kept value query, 124 bytes for 5 actions). The learning search uses a stack buffer of
+//! 6 bytes per node while it runs. The sizes are checked by a test in `network.rs`
+//! (`memory_is_weights_plus_a_constant`), printed by `cargo run -p falcon-core --example sizes`
+//! and listed in the README.
 //!
 //! ## Determinism
 //!

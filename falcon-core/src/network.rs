@@ -31,6 +31,27 @@
 //! values are known: the next candidate is the best node *after* the last one reset, in that
 //! order. The search therefore needs no per-node reset flags, only the choice values.
 //!
+//! A node that fails the state test at the current state vigilance is reset without effect
+//! (match tracking needs the state channel to pass), and ρ_1 only rises during a presentation,
+//! so such a node can be dropped for good. When the first candidate is reset, the search lists
+//! only the nodes that pass the state test and rank above the uncommitted node (a stack buffer
+//! of 6 bytes per node), drops those that fail whenever match tracking raises ρ_1, and picks the
+//! next candidate among the rest: a delayed-reward presentation resets some 25 nodes in a row,
+//! and each pick no longer scans every node. The visits that matter are exactly those of the
+//! full search, in the same order.
+//!
+//! # Work per step
+//!
+//! A TD-FALCON step ([`crate::TdFalcon`]) reads every state template once: one pass computes,
+//! per node, the state overlap |s ∧ w_1| and the *state term* γ_1·|s ∧ w_1|/(α_1 + |w_1|) of
+//! Eq. (1) ([`Falcon::state_terms`]), and enters the node into the value query of that state
+//! (the best node per action). The agent keeps all three and, after learning, refreshes only
+//! the node that changed, so the next step's action selection, its learning search and a
+//! capacity event read no state template and multiply nothing per node. Each node caches,
+//! besides its inverse choice denominators, the action term γ_2·w_c/(α_2 + |w_2|) of its own
+//! one-hot action (recomputed when it learns; only the channels whose template changed are
+//! divided again). Every shortcut gives the same values, bit for bit, as the definitions.
+//!
 //! # Capacity (spec §8)
 //!
 //! When the uncommitted node wins and `CAP` nodes are committed, [`CapacityPolicy`] decides. The
@@ -67,7 +88,9 @@
 //! largest stored overlap is checked against its twin (one pass over the templates); if the
 //! overlap fell, that node's twin is searched again (one pass over the nodes), until the largest
 //! stored overlap is exact. The pattern's pass over the nodes, needed for the merge anyway, also
-//! updates every node the new node becomes the twin of. The result is exactly that of a search
+//! updates every node the new node becomes the twin of; both passes take the pattern's state
+//! overlaps from the learning search when it has them (the TD agent's cache), and two one-hot
+//! action templates are compared by their one common weight. The result is exactly that of a search
 //! over all pairs (ties: the lowest index, then the lowest twin index), checked in debug builds.
 //! A commit below capacity, a prune, an overwrite or a rebuild from a snapshot marks the twins
 //! unknown; the next capacity event searches them again, once.
