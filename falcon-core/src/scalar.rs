@@ -424,7 +424,11 @@ mod fixed_point {
                 fn exp(self) -> Self {
                     Self::from_f32(libm::expf(self.to_f32()))
                 }
-                #[inline(always)]
+                /// Out of line: as a function of its own the kernel addresses the template
+                /// from one base register and has every register to itself (inlined into the
+                /// state pass, it spilled on a Cortex-M0: 433 against 408 instructions per node
+                /// and step).
+                #[inline(never)]
                 fn unit_overlap(x: &[Self], w: &[Self]) -> Self {
                     debug_assert!(x.len() < 32768 && x.len() == w.len());
                     let mut sum = 0i32;
