@@ -31,6 +31,27 @@
 //! values are known: the next candidate is the best node *after* the last one reset, in that
 //! order. The search therefore needs no per-node reset flags, only the choice values.
 //!
+//! A node that fails the state test at the current state vigilance is reset without effect
+//! (match tracking needs the state channel to pass), and ρ_1 only rises during a presentation,
+//! so such a node can be dropped for good. When the first candidate is reset, the search lists
+//! only the nodes that pass the state test and rank above the uncommitted node (a stack buffer
+//! of 6 bytes per node), drops those that fail whenever match tracking raises ρ_1, and picks the
+//! next candidate among the rest: a delayed-reward presentation resets some 25 nodes in a row,
+//! and each pick no longer scans every node. The visits that matter are exactly those of the
+//! full search, in the same order.
+//!
+//! # Work per step
+//!
+//! A TD-FALCON step ([`crate::TdFalcon`]) reads every state template once: one pass computes,
+//! per node, the state overlap |s ∧ w_1| and the *state term* γ_1·|s ∧ w_1|/(α_1 + |w_1|) of
+//! Eq. (1) ([`Falcon::state_terms`]), and enters the node into the value query of that state
+//! (the best node per action). The agent keeps all three and, after learning, refreshes only
+//! the node that changed, so the next step's action selection, its learning search and a
+//! capacity event read no state template and multiply nothing per node. Each node caches,
+//! besides its inverse choice denominators, the action term γ_2·w_c/(α_2 + |w_2|) of its own
+//! one-hot action (recomputed when it learns; only the channels whose template changed are
+//! divided again). Every shortcut gives the same values, bit for bit, as the definitions.
+//!
 //! # Capacity (spec §8)
 //!
 //! When the uncommitted node wins and `CAP` nodes are committed, [`CapacityPolicy`] decides. The
@@ -67,7 +88,9 @@
 //! largest stored overlap is checked against its twin (one pass over the templates); if the
 //! overlap fell, that node's twin is searched again (one pass over the nodes), until the largest
 //! stored overlap is exact. The pattern's pass over the nodes, needed for the merge anyway, also
-//! updates every node the new node becomes the twin of. The result is exactly that of a search
+//! updates every node the new node becomes the twin of; both passes take the pattern's state
+//! overlaps from the learning search when it has them (the TD agent's cache), and two one-hot
+//! action templates are compared by their one common weight. The result is exactly that of a search
 //! over all pairs (ties: the lowest index, then the lowest twin index), checked in debug builds.
 //! A commit below capacity, a prune, an overwrite or a rebuild from a snapshot marks the twins
 //! unknown; the next capacity event searches them again, once.
@@ -148,7 +171,7 @@ impl LearnOutcome {
     /// Every node whose templates this presentation changed. Caches of per-node values (such
     /// as the TD agent's state overlaps) refresh exactly these. A capacity policy that changes
     /// several nodes in one presentation must report all of them here.
-    pub fn changed_nodes(&self) -> impl Iterator<Item = usize> {
+    pub fn changed_nodes(&self) -> impl Iterator<Item = usize> + Clone {
         self.index().into_iter()
     }
 }
@@ -234,6 +257,7 @@ struct Twins<S, const CAP: usize> {
 }
 
 impl<S: Scalar, const CAP: usize> Twins<S, CAP> {
+    #[inline(always)]
     fn new() -> Self {
         Self {
             partner: [UNKNOWN_TWIN; CAP],
@@ -295,6 +319,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     pub const CAPACITY: usize = CAP;
 
     /// An empty network (only the uncommitted node) with the given parameters.
+    #[inline(always)]
     pub fn new(config: &Config) -> Self {
         const {
             assert!(
@@ -360,6 +385,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             let node = Category::new(
                 (state, action, reward),
                 &net.params.choice,
+                net.contribution[1],
                 confidence,
                 last_used,
             );
@@ -436,6 +462,21 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         self.predict_actions_inner(state, valid, gamma, None)
     }
 
+    /// [`Falcon::predict_actions`] with the state terms of every committed node given (see
+    /// [`Falcon::state_terms`]): no state template is read and no state term computed.
+    /// Identical results when the terms are current; with a `gamma` other than the configured
+    /// contribution vector the terms are not used.
+    pub fn predict_actions_with_state_terms(
+        &self,
+        state: &[S; STATE],
+        state_terms: &[S],
+        valid: ActionSet,
+        gamma: &[S; 3],
+    ) -> [Option<Choice<S>>; ACTION] {
+        debug_assert!(!self.uses_contribution(gamma) || self.terms_are_current(state, state_terms));
+        self.predict_actions_inner(state, valid, gamma, Some(StateCache::Terms(state_terms)))
+    }
+
     /// [`Falcon::predict_actions`] with the state overlaps of every committed node given (see
     /// [`Falcon::state_overlaps`]): no state template is read. Identical results when the
     /// overlaps are current.
@@ -446,7 +487,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         valid: ActionSet,
         gamma: &[S; 3],
     ) -> [Option<Choice<S>>; ACTION] {
-        self.predict_actions_inner(state, valid, gamma, Some(state_overlaps))
+        self.predict_actions_inner(
+            state,
+            valid,
+            gamma,
+            Some(StateCache::Overlaps(state_overlaps)),
+        )
     }
 
     fn predict_actions_inner(
@@ -454,7 +500,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         state: &[S; STATE],
         valid: ActionSet,
         gamma: &[S; 3],
-        cache: Option<&[S]>,
+        cache: Option<StateCache<'_, S>>,
     ) -> [Option<Choice<S>>; ACTION] {
         let mut out = [None; ACTION];
         if self.params.predict_with_vigilance {
@@ -472,93 +518,142 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             }
             return out;
         }
-        let x_state = S::norm(state);
-        let uncommitted = self.uncommitted_score([x_state, S::ONE, S::ONE.sat_add(S::ONE)], gamma);
-        for (_, slot) in out
-            .iter_mut()
-            .enumerate()
-            .filter(|(a, _)| valid.contains(*a))
-        {
-            *slot = Some(Choice {
-                winner: Winner::Uncommitted,
-                value: uncommitted,
-            });
+        let gamma_state = gamma[0];
+        match cache {
+            Some(StateCache::Terms(terms)) if self.uses_contribution(gamma) => self
+                .predict_actions_by(state, valid, gamma, |j, _| {
+                    terms.get(j).copied().unwrap_or(S::ZERO)
+                }),
+            Some(StateCache::Terms(_)) | None => {
+                self.predict_actions_by(state, valid, gamma, |_, node| {
+                    state_term(gamma_state, S::overlap(state, &node.state), node)
+                })
+            }
+            Some(StateCache::Overlaps(o)) => {
+                self.predict_actions_by(state, valid, gamma, |j, node| {
+                    let o = o
+                        .get(j)
+                        .copied()
+                        .unwrap_or_else(|| S::overlap(state, &node.state));
+                    state_term(gamma_state, o, node)
+                })
+            }
         }
-        // Candidates by node kind. A node whose action template is one-hot on action c (every
-        // TD-FALCON node: it learns one-hot actions with fuzzy AND) scores
-        // T(c) = (state + action) + reward terms, and for every other action the action term is
-        // 0, so T(a) = state + reward terms. The best of those "other" values for action a is
-        // the best over the classes c != a. Nodes with other action templates are scored for
-        // every action. Sums are formed in the same order as `predict`, so the values are
-        // identical to it.
-        let mut own: [Option<(S, usize)>; ACTION] = [None; ACTION];
-        let mut class_best: [Option<(S, usize)>; ACTION] = [None; ACTION];
-        let mut general: [Option<(S, usize)>; ACTION] = [None; ACTION];
+    }
+
+    /// Whether `gamma` is the configured contribution vector, which the nodes' cached action
+    /// terms and [`Falcon::state_terms`] use.
+    fn uses_contribution(&self, gamma: &[S; 3]) -> bool {
+        *gamma == self.contribution
+    }
+
+    /// The value query without prediction vigilance, with node j's state term of Eq. (1)
+    /// (γ_1·|x_1 ∧ w_j1|/(α_1 + |w_j1|), 0 if γ_1 = 0) given by `state_term(j, node)`.
+    fn predict_actions_by(
+        &self,
+        state: &[S; STATE],
+        valid: ActionSet,
+        gamma: &[S; 3],
+        state_term: impl Fn(usize, &Category<S, STATE, ACTION>) -> S,
+    ) -> [Option<Choice<S>>; ACTION] {
+        let mut query = ValueQuery::new(self.uncommitted_query_score(state, gamma));
+        let cached_action_term = gamma[1] == self.contribution[1];
         for (j, node) in self.nodes.iter().enumerate() {
-            let inv = &node.inverse_denominator;
-            let mut base = S::ZERO;
-            if gamma[0] > S::ZERO {
-                let o = cached(cache, j).unwrap_or_else(|| S::overlap(state, &node.state));
-                base = choice_term(gamma[0], o, inv[0]);
-            }
-            let reward_term =
-                (gamma[2] > S::ZERO).then(|| choice_term(gamma[2], S::norm(&node.reward), inv[2]));
-            let with_action = |w: S| {
-                let t = if gamma[1] > S::ZERO {
-                    base.sat_add(choice_term(gamma[1], w, inv[1]))
-                } else {
-                    base
-                };
-                reward_term.map_or(t, |r| t.sat_add(r))
+            query.add(j, state_term(j, node), node, gamma, cached_action_term);
+        }
+        query.finish(valid)
+    }
+
+    /// The uncommitted node's choice value in the value query for `state`.
+    fn uncommitted_query_score(&self, state: &[S; STATE], gamma: &[S; 3]) -> S {
+        let x_state = S::norm(state);
+        self.uncommitted_score([x_state, S::ONE, S::ONE.sat_add(S::ONE)], gamma)
+    }
+
+    /// Whether the TD agent's cached value queries ([`ValueQuery`]) apply: no prediction
+    /// vigilance (the query is then a pure competition).
+    pub(crate) fn caches_queries(&self) -> bool {
+        !self.params.predict_with_vigilance
+    }
+
+    /// [`Falcon::state_terms`] and the value query for `state` in one pass over the nodes:
+    /// [`ValueQuery::finish`] gives what [`Falcon::predict_actions`] returns with the
+    /// configured contribution vector (when [`Falcon::caches_queries`]).
+    pub(crate) fn state_terms_and_query(
+        &self,
+        state: &[S; STATE],
+        overlaps: &mut [S],
+        terms: &mut [S],
+    ) -> ValueQuery<S, ACTION> {
+        let gamma = &self.contribution;
+        let mut query = ValueQuery::new(self.uncommitted_query_score(state, gamma));
+        let slots = overlaps.iter_mut().zip(terms.iter_mut());
+        let unit = in_unit_range(state);
+        // The common case (γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
+        // order, so a strictly larger value replaces a slot's node.
+        let plain = gamma[1] > S::ZERO && gamma[2] == S::ZERO;
+        for (j, ((o, t), node)) in slots.zip(self.nodes.iter()).enumerate() {
+            *o = if unit {
+                S::unit_overlap(state, &node.state)
+            } else {
+                S::overlap(state, &node.state)
             };
-            match node.one_hot_action() {
-                Some(c) => {
-                    keep_first_max(&mut own[c], with_action(node.action[c]), j);
-                    keep_first_max(
-                        &mut class_best[c],
-                        reward_term.map_or(base, |r| base.sat_add(r)),
-                        j,
-                    );
-                }
-                None => {
-                    for (slot, &w) in general.iter_mut().zip(&node.action) {
-                        keep_first_max(slot, with_action(w), j);
+            let base = state_term(gamma[0], *o, node);
+            *t = base;
+            let c = usize::from(node.one_hot);
+            match (query.own.get_mut(c), query.class_best.get_mut(c)) {
+                (Some(own), Some(class)) if plain => {
+                    let t = base.sat_add(node.action_term);
+                    if t > own.0 {
+                        *own = (t, j as u16);
                     }
+                    if base > class.0 {
+                        *class = (base, j as u16);
+                    }
+                }
+                _ => query.add(j, base, node, gamma, true),
+            }
+        }
+        query
+    }
+
+    /// Brings `query` (for the state whose current terms are `terms`) up to date after the
+    /// nodes `changed` changed: a changed node that held no slot enters the slots it now
+    /// qualifies for; if it held one (its value may have fallen), the query is computed again
+    /// from the terms (no template is read).
+    pub(crate) fn refresh_query(
+        &self,
+        query: &mut ValueQuery<S, ACTION>,
+        terms: &[S],
+        changed: impl Iterator<Item = usize>,
+    ) {
+        let gamma = &self.contribution;
+        for j in changed {
+            match (self.nodes.get(j), terms.get(j)) {
+                (Some(node), Some(&t)) if !query.holds(j) => query.add(j, t, node, gamma, true),
+                (Some(node), Some(&t)) if query.keeps(j, t, node, gamma) => {}
+                _ => {
+                    *query = self.query_from_terms(query.uncommitted, terms);
+                    return;
                 }
             }
         }
-        for (a, slot) in out.iter_mut().enumerate() {
-            let Some(best) = slot else { continue };
-            let others = class_best
-                .iter()
-                .enumerate()
-                .filter(|(c, _)| *c != a)
-                .filter_map(|(_, b)| *b);
-            let candidate = own[a]
-                .into_iter()
-                .chain(general[a])
-                .chain(others)
-                .reduce(|x, y| {
-                    if y.0 > x.0 || (y.0 == x.0 && y.1 < x.1) {
-                        y
-                    } else {
-                        x
-                    }
-                });
-            if let Some((t, j)) = candidate.filter(|(t, _)| *t >= uncommitted) {
-                *best = Choice {
-                    winner: Winner::Committed(j),
-                    value: t,
-                };
-            }
+        debug_assert_eq!(*query, self.query_from_terms(query.uncommitted, terms));
+    }
+
+    /// The value query from the state terms of every node (uncommitted value `uncommitted`).
+    fn query_from_terms(&self, uncommitted: S, terms: &[S]) -> ValueQuery<S, ACTION> {
+        let mut query = ValueQuery::new(uncommitted);
+        for (j, (node, &t)) in self.nodes.iter().zip(terms).enumerate() {
+            query.add(j, t, node, &self.contribution, true);
         }
-        out
+        query
     }
 
     /// A learning presentation (spec §4): search, resonance or reset with match tracking,
     /// template learning, node creation, and the capacity policy when full.
     pub fn learn(&mut self, pattern: &Pattern<S, STATE, ACTION>, gamma: &[S; 3]) -> LearnOutcome {
-        self.learn_inner(pattern, gamma, None, None)
+        self.learn_inner(pattern, gamma, None, None, None)
     }
 
     /// [`Falcon::learn`] with work a value query already did: the state overlaps
@@ -586,6 +681,38 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         );
         let hint_valid = gamma[2] == S::ZERO && !self.params.predict_with_vigilance;
         let first = winner.filter(|_| hint_valid);
+        self.debug_check_hint(pattern, gamma, state_overlaps, first);
+        self.learn_inner(pattern, gamma, Some(state_overlaps), None, first)
+    }
+
+    /// [`Falcon::learn_with_state_overlaps`] with the state terms of [`Falcon::state_terms`]
+    /// too: the learning search then computes no state term (with a `gamma` other than the
+    /// configured contribution vector the terms are not used). Identical results to
+    /// [`Falcon::learn`] when the inputs are current (checked by `debug_assert!`).
+    pub fn learn_with_state_terms(
+        &mut self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        gamma: &[S; 3],
+        state_overlaps: &[S],
+        state_terms: &[S],
+        winner: Option<Choice<S>>,
+    ) -> LearnOutcome {
+        debug_assert!(self.terms_are_current(&pattern.state, state_terms));
+        let terms = Some(state_terms).filter(|_| self.uses_contribution(gamma));
+        let hint_valid = gamma[2] == S::ZERO && !self.params.predict_with_vigilance;
+        let first = winner.filter(|_| hint_valid);
+        self.debug_check_hint(pattern, gamma, state_overlaps, first);
+        self.learn_inner(pattern, gamma, Some(state_overlaps), terms, first)
+    }
+
+    /// Debug builds: the winner hint `first` is the learning search's first candidate.
+    fn debug_check_hint(
+        &self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        gamma: &[S; 3],
+        state_overlaps: &[S],
+        first: Option<Choice<S>>,
+    ) {
         #[cfg(debug_assertions)]
         if let Some(w) = first {
             let mut scores = heapless::Vec::new();
@@ -596,7 +723,8 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 "stale winner hint: {scores:?}"
             );
         }
-        self.learn_inner(pattern, gamma, Some(state_overlaps), first)
+        #[cfg(not(debug_assertions))]
+        let _ = (pattern, gamma, state_overlaps, first);
     }
 
     /// The state overlaps |state ∧ w_j^c1| of every committed node, into `out` (which should
@@ -615,34 +743,81 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             .map_or(S::ZERO, |n| S::overlap(state, &n.state))
     }
 
+    /// The state overlaps |state ∧ w_j^c1| of every committed node into `overlaps`, and their
+    /// *state terms* γ_1·(|state ∧ w_j^c1|·1/(α_1 + |w_j^c1|)) of the choice function (Eq. 1,
+    /// with the configured contribution γ_1; 0 if it is 0) into `terms`. Both should hold at
+    /// least [`Falcon::len`] values; extra entries are left alone.
+    ///
+    /// This is the one pass over the state templates that a TD-FALCON step needs: the value
+    /// queries for the state ([`Falcon::predict_actions_with_state_terms`]) and the learning
+    /// presentation of it ([`Falcon::learn_with_state_terms`]) then read no state template.
+    pub fn state_terms(&self, state: &[S; STATE], overlaps: &mut [S], terms: &mut [S]) {
+        let gamma = self.contribution[0];
+        for ((o, t), node) in overlaps
+            .iter_mut()
+            .zip(terms.iter_mut())
+            .zip(self.nodes.iter())
+        {
+            *o = S::overlap(state, &node.state);
+            *t = state_term(gamma, *o, node);
+        }
+    }
+
+    /// [`Falcon::state_terms`] for node `j` alone: (overlap, term); zeros for an unknown index.
+    pub fn state_term(&self, j: usize, state: &[S; STATE]) -> (S, S) {
+        self.nodes.get(j).map_or((S::ZERO, S::ZERO), |node| {
+            let o = S::overlap(state, &node.state);
+            (o, state_term(self.contribution[0], o, node))
+        })
+    }
+
+    /// Whether `terms` are the state terms of `state` (for `debug_assert!`).
+    fn terms_are_current(&self, state: &[S; STATE], terms: &[S]) -> bool {
+        terms.len() >= self.nodes.len()
+            && self
+                .nodes
+                .iter()
+                .enumerate()
+                .all(|(j, _)| self.state_term(j, state).1 == terms[j])
+    }
+
     /// The search of spec §4; `first`, if given, is the known winner of the competition.
+    ///
+    /// The search visits the nodes in decreasing order of T, and a node that fails the state
+    /// test at the current state vigilance is reset without any effect (match tracking needs the
+    /// state channel to pass, and a perfect state match passes it). The state vigilance only
+    /// rises, so such a node fails for the rest of the presentation: the search keeps only the
+    /// [`Candidates`] that pass it (and rank above the uncommitted node), drops those that fail
+    /// whenever match tracking raises it, and picks the next one among the rest. The visits that
+    /// matter are exactly those of the full search, in the same order.
     fn learn_inner(
         &mut self,
         pattern: &Pattern<S, STATE, ACTION>,
         gamma: &[S; 3],
         cache: Option<&[S]>,
+        terms: Option<&[S]>,
         mut first: Option<Choice<S>>,
     ) -> LearnOutcome {
-        let mut scores = heapless::Vec::new();
-        let mut uncommitted = None;
         let input_norms = input_norms(pattern);
         let mut vigilance = self.params.vigilance;
+        let mut threshold = vigilance[0].sat_mul(input_norms[0]);
+        let mut candidates: Option<Candidates<S, CAP>> = None;
         let mut previous = None;
         loop {
             let choice = match first.take() {
                 Some(known) => known,
                 None => {
-                    let u = match uncommitted {
-                        Some(u) => u,
-                        None => {
-                            *uncommitted.insert(self.score_all(pattern, gamma, cache, &mut scores))
-                        }
+                    let list = match &mut candidates {
+                        Some(list) => list,
+                        None => candidates.insert(
+                            self.candidates(pattern, gamma, cache, terms, threshold, previous),
+                        ),
                     };
-                    best_after(&scores, u, previous)
+                    list.take_best()
                 }
             };
             let Winner::Committed(j) = choice.winner else {
-                return self.commit(pattern);
+                return self.commit(pattern, cache);
             };
             let o = self.overlaps(j, pattern, cache);
             if passes(&o, &input_norms, &vigilance) {
@@ -665,12 +840,78 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             // Not every channel passed: if the state channel did, the failure came from the
             // action or reward channel, and match tracking raises the state vigilance to the
             // node's state match plus ψ (the only division of the search, once per reset).
-            if S::ratio_at_least(o[0], input_norms[0], vigilance[0]) {
+            if o[0] >= threshold {
                 let m1 = S::match_ratio(o[0], input_norms[0]);
                 vigilance[0] = m1.sat_add(self.params.match_tracking).fuzzy_and(S::ONE);
+                threshold = vigilance[0].sat_mul(input_norms[0]);
+                if let Some(list) = &mut candidates {
+                    list.retain(|k| {
+                        let node = self.nodes.get(k);
+                        let o = cached(cache, k)
+                            .or_else(|| node.map(|n| S::overlap(&pattern.state, &n.state)));
+                        o.is_some_and(|o| o >= threshold)
+                    });
+                }
             }
             previous = Some((choice.value, j));
         }
+    }
+
+    /// The nodes the search may still visit after `previous`: those whose state overlap is at
+    /// least `threshold` (ρ_1·|x_1|) and whose choice value is at least the uncommitted node's.
+    ///
+    /// With the state terms given (for the configured contribution vector) and a one-hot action
+    /// on action a, a one-hot node's choice value is its state term plus, if it codes action a,
+    /// its cached action term (the action overlap is w_a), plus the reward term: the terms
+    /// that Eq. (1) adds, in its order, without a multiplication (for another action the
+    /// action term is exactly 0).
+    fn candidates(
+        &self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        gamma: &[S; 3],
+        cache: Option<&[S]>,
+        terms: Option<&[S]>,
+        threshold: S,
+        previous: Option<(S, usize)>,
+    ) -> Candidates<S, CAP> {
+        let uncommitted = self.uncommitted_score(input_norms(pattern), gamma);
+        let mut list = Candidates::new(uncommitted);
+        let action = one_hot_index(&pattern.action);
+        for (j, node) in self.nodes.iter().enumerate() {
+            let o_state =
+                cached(cache, j).unwrap_or_else(|| S::overlap(&pattern.state, &node.state));
+            if o_state < threshold {
+                continue;
+            }
+            let inv = &node.inverse_denominator;
+            let t = match (cached(terms, j), action, node.one_hot_action()) {
+                (Some(base), Some(a), Some(c)) => {
+                    let t = if gamma[1] > S::ZERO && a == c {
+                        base.sat_add(node.action_term)
+                    } else {
+                        base
+                    };
+                    if gamma[2] > S::ZERO {
+                        let o = S::overlap(&pattern.reward, &node.reward);
+                        t.sat_add(choice_term(gamma[2], o, inv[2]))
+                    } else {
+                        t
+                    }
+                }
+                _ => {
+                    let o = overlaps(node, pattern, gamma, Some(o_state));
+                    (0..3)
+                        .filter(|&k| gamma[k] > S::ZERO)
+                        .fold(S::ZERO, |t, k| {
+                            t.sat_add(choice_term(gamma[k], o[k], inv[k]))
+                        })
+                }
+            };
+            if t >= uncommitted && after(previous, t, j) {
+                list.push(t, j);
+            }
+        }
+        list
     }
 
     /// Reinforces node `index`: c ← c + η(1 − c) (spec §8). Does nothing for an unknown index.
@@ -695,9 +936,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// The agents call it once per sense-act-learn step.
     pub fn end_step(&mut self) {
         let delta = self.params.decay;
+        // δ and c lie in [0, 1], so δ·c ≤ c (rounded too: c is representable) and
+        // c − δ·c lies in [0, c]: no clamp is needed.
         for node in self.nodes.iter_mut() {
             let c = node.confidence;
-            node.confidence = c.sat_sub(delta.sat_mul(c)).clamp01();
+            node.confidence = c.sat_sub(delta.sat_mul(c));
+            debug_assert!(node.confidence >= S::ZERO && node.confidence <= c);
         }
         self.clock = self.clock.wrapping_add(1);
     }
@@ -771,10 +1015,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let Some(node) = self.nodes.get_mut(j) else {
             return;
         };
-        learn_channel(&mut node.state, &pattern.state, beta[0]);
-        learn_channel(&mut node.action, &pattern.action, beta[1]);
-        learn_channel(&mut node.reward, &pattern.reward, beta[2]);
-        node.refresh(&self.params.choice);
+        let changed = [
+            learn_channel(&mut node.state, &pattern.state, beta[0]),
+            learn_channel(&mut node.action, &pattern.action, beta[1]),
+            learn_channel(&mut node.reward, &pattern.reward, beta[2]),
+        ];
+        node.refresh(&self.params.choice, self.contribution[1], changed);
         node.last_used = clock;
         debug_assert!(node.is_well_formed());
     }
@@ -791,13 +1037,15 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         Category::new(
             (pattern.state, pattern.action, pattern.reward),
             &self.params.choice,
+            self.contribution[1],
             self.params.initial_confidence,
             self.clock,
         )
     }
 
-    /// The uncommitted node won: commit the pattern, or apply the capacity policy.
-    fn commit(&mut self, pattern: &Pattern<S, STATE, ACTION>) -> LearnOutcome {
+    /// The uncommitted node won: commit the pattern, or apply the capacity policy. `cache`, if
+    /// given, holds the pattern's state overlaps with every node (as the search used them).
+    fn commit(&mut self, pattern: &Pattern<S, STATE, ACTION>, cache: Option<&[S]>) -> LearnOutcome {
         let fresh = self.fresh_node(pattern);
         let index = self.nodes.len();
         if self.nodes.push(fresh).is_ok() {
@@ -807,9 +1055,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let victim = match self.params.on_capacity {
             CapacityPolicy::RefuseToLearn => None,
             CapacityPolicy::EvictLowestConfidence => self.eviction_victim(),
-            CapacityPolicy::EvictRedundant => return self.evict_redundant(pattern),
+            CapacityPolicy::EvictRedundant => return self.evict_redundant(pattern, cache),
         };
-        self.evict(victim, pattern)
+        self.evict(victim, pattern, None)
     }
 
     /// Writes `pattern` over node `victim`, or drops it if there is none.
@@ -817,6 +1065,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         &mut self,
         victim: Option<usize>,
         pattern: &Pattern<S, STATE, ACTION>,
+        cache: Option<&[S]>,
     ) -> LearnOutcome {
         let Some(index) = victim else {
             self.stats.drops = self.stats.drops.saturating_add(1);
@@ -826,14 +1075,18 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         self.write_node(index, pattern);
         self.stats.evictions = self.stats.evictions.saturating_add(1);
         if self.params.on_capacity == CapacityPolicy::EvictRedundant {
-            self.twins_insert(index);
+            self.twins_insert(index, cache);
         }
         LearnOutcome::Evicted { index, confidence }
     }
 
     /// [`CapacityPolicy::EvictRedundant`] (see the module docs).
-    fn evict_redundant(&mut self, pattern: &Pattern<S, STATE, ACTION>) -> LearnOutcome {
-        let absorber = self.closest_absorber(pattern);
+    fn evict_redundant(
+        &mut self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        cache: Option<&[S]>,
+    ) -> LearnOutcome {
+        let absorber = self.closest_absorber(pattern, cache);
         let pair = self.closest_pair();
         if CAP <= 256 {
             debug_assert_eq!(pair, self.closest_pair_by_search(), "twins out of date");
@@ -846,7 +1099,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         }
         let victim = pair.and_then(|(a, b, _)| self.pair_victim(a, b));
         match (victim, absorber) {
-            (Some(v), _) => self.evict(Some(v), pattern),
+            (Some(v), _) => self.evict(Some(v), pattern, cache),
             // Both nodes of the pair were used in this step.
             (None, Some((j, _))) => {
                 self.learn_template(j, pattern);
@@ -854,7 +1107,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             }
             (None, None) => {
                 let victim = self.eviction_victim();
-                self.evict(victim, pattern)
+                self.evict(victim, pattern, cache)
             }
         }
     }
@@ -865,20 +1118,28 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         twin_overlap(
             &self.params.vigilance,
             (&na.state, &na.action, &na.reward),
+            na.one_hot_action(),
             nb,
+            None,
         )
     }
 
     /// The closest node compatible with `pattern` whose value w_3,1 is at least the pattern's
-    /// (ties: the lowest index), and their overlap.
-    fn closest_absorber(&self, pattern: &Pattern<S, STATE, ACTION>) -> Option<(usize, S)> {
+    /// (ties: the lowest index), and their overlap; `cache` holds the pattern's state overlaps.
+    fn closest_absorber(
+        &self,
+        pattern: &Pattern<S, STATE, ACTION>,
+        cache: Option<&[S]>,
+    ) -> Option<(usize, S)> {
         let x = (&pattern.state, &pattern.action, &pattern.reward);
+        let class = sole_nonzero(&pattern.action);
         let mut best: Option<(S, usize)> = None;
         for (j, node) in self.nodes.iter().enumerate() {
             if pattern.reward[0] > node.reward[0] {
                 continue;
             }
-            if let Some(o) = twin_overlap(&self.params.vigilance, x, node) {
+            let known = cached(cache, j);
+            if let Some(o) = twin_overlap(&self.params.vigilance, x, class, node, known) {
                 keep_first_max(&mut best, o, j);
             }
         }
@@ -926,10 +1187,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             return;
         };
         let x = (&node.state, &node.action, &node.reward);
+        let class = node.one_hot_action();
         let mut best: Option<(S, usize)> = None;
         for (m, other) in self.nodes.iter().enumerate() {
             if m != k
-                && let Some(o) = twin_overlap(&self.params.vigilance, x, other)
+                && let Some(o) = twin_overlap(&self.params.vigilance, x, class, other, None)
             {
                 keep_first_max(&mut best, o, m);
             }
@@ -938,19 +1200,22 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 
     /// Node `v` was just written: searches its twin and makes it the twin of every node it is
-    /// closer to than that node's twin.
-    fn twins_insert(&mut self, v: usize) {
+    /// closer to than that node's twin. `cache`, if given, holds the state overlaps of node v's
+    /// new state template (the pattern's state) with every other node.
+    fn twins_insert(&mut self, v: usize, cache: Option<&[S]>) {
         let Some(node) = self.nodes.get(v) else {
             return;
         };
         let x = (&node.state, &node.action, &node.reward);
+        let class = node.one_hot_action();
         let twins = &mut self.twins;
         let mut best: Option<(S, usize)> = None;
         for (m, other) in self.nodes.iter().enumerate() {
             if m == v {
                 continue;
             }
-            let Some(o) = twin_overlap(&self.params.vigilance, x, other) else {
+            let Some(o) = twin_overlap(&self.params.vigilance, x, class, other, cached(cache, m))
+            else {
                 continue;
             };
             keep_first_max(&mut best, o, m);
@@ -1027,16 +1292,274 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 }
 
+/// The value query of spec §6.2 for one state, before the valid actions are known: for each
+/// action class, the best node of that class with its own action (`own`) and without it
+/// (`class_best`), and per action the best node whose action template is not one-hot
+/// (`general`). Slots hold (T, index); -1 marks an empty slot (choice values are never
+/// negative), and ties go to the lowest index, whatever the order of insertion.
+///
+/// A node whose action template is one-hot on action c (every TD-FALCON node: it learns one-hot
+/// actions with fuzzy AND) scores T(c) = (state + action) + reward terms, and for every other
+/// action the action term is 0, so T(a) = state + reward terms. The best of those "other" values
+/// for action a is the best over the classes c != a. Nodes with other action templates are
+/// scored for every action. Sums are formed in the same order as `predict`, so the values are
+/// identical to it. 3 · ACTION · 8 bytes plus one scalar (124 bytes for the minefield).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ValueQuery<S, const ACTION: usize> {
+    own: [(S, u16); ACTION],
+    class_best: [(S, u16); ACTION],
+    general: [(S, u16); ACTION],
+    uncommitted: S,
+}
+
+/// The index of an empty [`ValueQuery`] slot.
+const EMPTY_SLOT: u16 = u16::MAX;
+
+impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
+    fn new(uncommitted: S) -> Self {
+        let empty = (S::ZERO.sat_sub(S::ONE), EMPTY_SLOT);
+        Self {
+            own: [empty; ACTION],
+            class_best: [empty; ACTION],
+            general: [empty; ACTION],
+            uncommitted,
+        }
+    }
+
+    /// Whether node `j` holds a slot.
+    fn holds(&self, j: usize) -> bool {
+        let j = j as u16;
+        self.own
+            .iter()
+            .chain(&self.class_best)
+            .chain(&self.general)
+            .any(|&(_, i)| i == j)
+    }
+
+    /// Whether node `j`, which holds a slot, still holds exactly those of its slots with its
+    /// new state term `base` when its values did not fall: then the slots take the new values
+    /// and the query is up to date (every other node's value was at most the old one, and an
+    /// equal one had a higher index). Only for a one-hot node with γ_3 = 0 whose slots are
+    /// those of its own class; otherwise `false` (recompute).
+    fn keeps<const STATE: usize>(
+        &mut self,
+        j: usize,
+        base: S,
+        node: &Category<S, STATE, ACTION>,
+        gamma: &[S; 3],
+    ) -> bool {
+        let c = usize::from(node.one_hot);
+        let ju = j as u16;
+        if gamma[2] > S::ZERO || c >= ACTION || self.general.iter().any(|&(_, i)| i == ju) {
+            return false;
+        }
+        let foreign =
+            |slots: &[(S, u16)]| slots.iter().enumerate().any(|(k, s)| k != c && s.1 == ju);
+        if foreign(&self.own) || foreign(&self.class_best) {
+            return false; // the node changed its class
+        }
+        let own_t = if gamma[1] > S::ZERO {
+            base.sat_add(node.action_term)
+        } else {
+            base
+        };
+        let (own, class) = (self.own[c], self.class_best[c]);
+        let own_ok = own.1 != ju || own_t >= own.0;
+        let class_ok = class.1 != ju || base >= class.0;
+        if !(own_ok && class_ok) {
+            return false;
+        }
+        // Enter the new values (a slot it did not hold: the usual rule).
+        for (slot, t) in [(&mut self.own[c], own_t), (&mut self.class_best[c], base)] {
+            if slot.1 == ju || t > slot.0 || (t == slot.0 && ju < slot.1) {
+                *slot = (t, ju);
+            }
+        }
+        true
+    }
+
+    /// Enters node `j`, whose state term is `base`, into the slots it beats. The node's own
+    /// action term is its cached one when `cached_action_term` (γ_2 is the configured one).
+    #[inline(always)]
+    fn add<const STATE: usize>(
+        &mut self,
+        j: usize,
+        base: S,
+        node: &Category<S, STATE, ACTION>,
+        gamma: &[S; 3],
+        cached_action_term: bool,
+    ) {
+        debug_assert!(base >= S::ZERO);
+        let inv = &node.inverse_denominator;
+        let (with_action, with_reward) = (gamma[1] > S::ZERO, gamma[2] > S::ZERO);
+        let reward_term = with_reward.then(|| choice_term(gamma[2], S::norm(&node.reward), inv[2]));
+        let plus_reward = |t: S| reward_term.map_or(t, |r| t.sat_add(r));
+        let j = j as u16;
+        let enter = |slot: &mut (S, u16), t: S| {
+            if t > slot.0 || (t == slot.0 && j < slot.1) {
+                *slot = (t, j);
+            }
+        };
+        let c = usize::from(node.one_hot);
+        if let (Some(own), Some(class)) = (self.own.get_mut(c), self.class_best.get_mut(c)) {
+            let t = if !with_action {
+                base
+            } else if cached_action_term {
+                base.sat_add(node.action_term)
+            } else {
+                base.sat_add(choice_term(gamma[1], node.action[c], inv[1]))
+            };
+            enter(own, plus_reward(t));
+            enter(class, plus_reward(base));
+        } else {
+            for (slot, &w) in self.general.iter_mut().zip(&node.action) {
+                let t = if with_action {
+                    base.sat_add(choice_term(gamma[1], w, inv[1]))
+                } else {
+                    base
+                };
+                enter(slot, plus_reward(t));
+            }
+        }
+    }
+
+    /// The winner and its choice value for every action in `valid` (`None` for the others).
+    pub(crate) fn finish(&self, valid: ActionSet) -> [Option<Choice<S>>; ACTION] {
+        let better = |x: (S, u16), y: (S, u16)| {
+            if y.1 != EMPTY_SLOT && (x.1 == EMPTY_SLOT || y.0 > x.0 || (y.0 == x.0 && y.1 < x.1)) {
+                y
+            } else {
+                x
+            }
+        };
+        let mut out = [None; ACTION];
+        for (a, slot) in out.iter_mut().enumerate() {
+            if !valid.contains(a) {
+                continue;
+            }
+            let mut best = better(self.own[a], self.general[a]);
+            for (c, &b) in self.class_best.iter().enumerate() {
+                if c != a {
+                    best = better(best, b);
+                }
+            }
+            *slot = Some(if best.1 != EMPTY_SLOT && best.0 >= self.uncommitted {
+                Choice {
+                    winner: Winner::Committed(usize::from(best.1)),
+                    value: best.0,
+                }
+            } else {
+                Choice {
+                    winner: Winner::Uncommitted,
+                    value: self.uncommitted,
+                }
+            });
+        }
+        out
+    }
+}
+
+/// The nodes a learning search may still visit (see [`Falcon::learn`]'s search): their choice
+/// values and indices, in no particular order. A stack buffer of 6 bytes per node for `f32` and
+/// `I16F16`.
+struct Candidates<S, const CAP: usize> {
+    value: heapless::Vec<S, CAP, u16>,
+    index: heapless::Vec<u16, CAP, u16>,
+    uncommitted: S,
+}
+
+impl<S: Scalar, const CAP: usize> Candidates<S, CAP> {
+    fn new(uncommitted: S) -> Self {
+        Self {
+            value: heapless::Vec::new(),
+            index: heapless::Vec::new(),
+            uncommitted,
+        }
+    }
+
+    fn push(&mut self, t: S, j: usize) {
+        // Cannot fail: there are at most CAP nodes.
+        let _ = self.value.push(t);
+        let _ = self.index.push(j as u16);
+    }
+
+    /// Removes and returns the first candidate in search order (the largest T, ties by the
+    /// lowest index), or the uncommitted node when none is left.
+    fn take_best(&mut self) -> Choice<S> {
+        let mut best: Option<(S, u16, usize)> = None;
+        for (p, (&t, &j)) in self.value.iter().zip(&self.index).enumerate() {
+            if best.is_none_or(|(bt, bj, _)| t > bt || (t == bt && j < bj)) {
+                best = Some((t, j, p));
+            }
+        }
+        let Some((t, j, p)) = best else {
+            return Choice {
+                winner: Winner::Uncommitted,
+                value: self.uncommitted,
+            };
+        };
+        self.value.swap_remove(p);
+        self.index.swap_remove(p);
+        Choice {
+            winner: Winner::Committed(usize::from(j)),
+            value: t,
+        }
+    }
+
+    /// Keeps the candidates j for which `keep(j)`.
+    fn retain(&mut self, keep: impl Fn(usize) -> bool) {
+        let mut p = 0;
+        while p < self.index.len() {
+            if keep(usize::from(self.index[p])) {
+                p += 1;
+            } else {
+                self.value.swap_remove(p);
+                self.index.swap_remove(p);
+            }
+        }
+    }
+}
+
+/// Whether (t, j) comes strictly after `previous` in search order.
+#[inline]
+fn after<S: Scalar>(previous: Option<(S, usize)>, t: S, j: usize) -> bool {
+    match previous {
+        None => true,
+        Some((tp, jp)) => t < tp || (t == tp && j > jp),
+    }
+}
+
 /// The state overlap |a_1 ∧ b_1| of two sets of templates if they are compatible (see the
 /// module docs on capacity): their action and reward templates overlap by at least the baseline
 /// vigilance ρ̄_2 and ρ̄_3.
+///
+/// `a_class` is the action whose weight is a's only nonzero action weight, if there is one,
+/// and `state_overlap` the state overlap if it is known. When both action templates have a
+/// single nonzero weight their overlap is the smaller of the two weights of a common action,
+/// or 0: the comparison with ρ̄_2 needs no sum.
 fn twin_overlap<S: Scalar, const STATE: usize, const ACTION: usize>(
     rho: &[S; 3],
     a: (&[S; STATE], &[S; ACTION], &[S; 2]),
+    a_class: Option<usize>,
     b: &Category<S, STATE, ACTION>,
+    state_overlap: Option<S>,
 ) -> Option<S> {
-    let compatible = S::overlap(a.1, &b.action) >= rho[1] && S::overlap(a.2, &b.reward) >= rho[2];
-    compatible.then(|| S::overlap(a.0, &b.state))
+    let action = match (a_class, b.one_hot_action()) {
+        (Some(c), Some(d)) if c == d => a.1[c].fuzzy_and(b.action[c]),
+        (Some(_), Some(_)) => S::ZERO,
+        _ => S::overlap(a.1, &b.action),
+    };
+    let compatible = action >= rho[1] && S::overlap(a.2, &b.reward) >= rho[2];
+    compatible.then(|| state_overlap.unwrap_or_else(|| S::overlap(a.0, &b.state)))
+}
+
+/// The index of the only nonzero value of `v`, if there is exactly one.
+fn sole_nonzero<S: Scalar>(v: &[S]) -> Option<usize> {
+    let mut nonzero = v.iter().enumerate().filter(|(_, x)| **x != S::ZERO);
+    match (nonzero.next(), nonzero.next()) {
+        (Some((c, _)), None) => Some(c),
+        _ => None,
+    }
 }
 
 /// Keeps the first (lowest-index) maximum: replaces `slot` only by a strictly larger value.
@@ -1047,10 +1570,46 @@ fn keep_first_max<S: Scalar>(slot: &mut Option<(S, usize)>, t: S, j: usize) {
     }
 }
 
+/// Whether every value of `x` lies in `[0, 1]`, as the templates' do: then
+/// [`Scalar::unit_overlap`] applies (inputs that came through [`crate::field`] always do).
+fn in_unit_range<S: Scalar>(x: &[S]) -> bool {
+    x.len() < 32768 && x.iter().all(|&v| v >= S::ZERO && v <= S::ONE)
+}
+
+/// The action a if `action` is exactly the one-hot vector of a (1 at a, 0 elsewhere).
+fn one_hot_index<S: Scalar>(action: &[S]) -> Option<usize> {
+    let a = action.iter().position(|&v| v != S::ZERO)?;
+    let rest_zero = action.iter().skip(a + 1).all(|&v| v == S::ZERO);
+    (action[a] == S::ONE && rest_zero).then_some(a)
+}
+
 /// Entry `j` of an optional cache of state overlaps.
 #[inline]
 fn cached<S: Scalar>(cache: Option<&[S]>, j: usize) -> Option<S> {
     cache.and_then(|c| c.get(j).copied())
+}
+
+/// What a caller computed for the input's state, per committed node.
+#[derive(Clone, Copy)]
+enum StateCache<'a, S> {
+    /// The state overlaps |x_1 ∧ w_j1|.
+    Overlaps(&'a [S]),
+    /// The state terms of [`Falcon::state_terms`].
+    Terms(&'a [S]),
+}
+
+/// The state channel's term of Eq. (1) for `node` with state overlap `overlap` (0 if γ_1 = 0).
+#[inline]
+fn state_term<S: Scalar, const STATE: usize, const ACTION: usize>(
+    gamma: S,
+    overlap: S,
+    node: &Category<S, STATE, ACTION>,
+) -> S {
+    if gamma > S::ZERO {
+        choice_term(gamma, overlap, node.inverse_denominator[0])
+    } else {
+        S::ZERO
+    }
 }
 
 /// γ · overlap · 1/(α + norm): one channel's term of Eq. (1), without a division.
@@ -1101,8 +1660,21 @@ fn passes<S: Scalar>(overlap: &[S; 3], x_norms: &[S; 3], rho: &[S; 3]) -> bool {
     (0..3).all(|k| S::ratio_at_least(overlap[k], x_norms[k], rho[k]))
 }
 
-/// w ← (1 − β)w + β(x ∧ w), Eq. (4).
-fn learn_channel<S: Scalar>(w: &mut [S], x: &[S], beta: S) {
+/// w ← (1 − β)w + β(x ∧ w), Eq. (4). Returns whether any weight changed.
+///
+/// With β = 1 (fast learning, the default) this is w ← x ∧ w: 0·w + 1·m is exactly m for both
+/// scalars (the sum's sign of zero aside, which the final clamp makes +0 either way), so no
+/// product is computed.
+fn learn_channel<S: Scalar>(w: &mut [S], x: &[S], beta: S) -> bool {
+    let mut changed = false;
+    if beta == S::ONE {
+        for (wi, &xi) in w.iter_mut().zip(x) {
+            let old = *wi;
+            *wi = xi.fuzzy_and(old).clamp01();
+            changed |= *wi != old;
+        }
+        return changed;
+    }
     let keep = S::ONE.sat_sub(beta);
     for (wi, &xi) in w.iter_mut().zip(x) {
         let old = *wi;
@@ -1115,19 +1687,17 @@ fn learn_channel<S: Scalar>(w: &mut [S], x: &[S], beta: S) {
             .fuzzy_and(old)
             .clamp01();
         debug_assert!(*wi <= old, "fuzzy-ART learning never increases a weight");
+        changed |= *wi != old;
     }
+    changed
 }
 
 /// The best node in search order strictly after `previous` = (T, index): the largest T, ties by
 /// lowest index, the uncommitted node ranking after every committed node of equal T.
 fn best_after<S: Scalar>(scores: &[S], uncommitted: S, previous: Option<(S, usize)>) -> Choice<S> {
-    let after = |t: S, j: usize| match previous {
-        None => true,
-        Some((tp, jp)) => t < tp || (t == tp && j > jp),
-    };
     let mut best_committed: Option<(S, usize)> = None;
     for (j, &t) in scores.iter().enumerate() {
-        if after(t, j) && best_committed.is_none_or(|(bt, _)| t > bt) {
+        if after(previous, t, j) && best_committed.is_none_or(|(bt, _)| t > bt) {
             best_committed = Some((t, j));
         }
     }
@@ -1654,10 +2224,11 @@ mod tests {
     fn memory_is_weights_plus_a_constant() {
         use core::mem::size_of;
         // One minefield node: 25 template values, 3 inverse choice denominators, the one-hot
-        // action index (1 byte, padded to 4), a confidence and a last-used step.
+        // action index (1 byte, padded to 4), its cached action term, a confidence and a
+        // last-used step.
         assert_eq!(
             size_of::<Category<f32, 18, 5>>(),
-            25 * 4 + 3 * 4 + 4 + 4 + 4
+            25 * 4 + 3 * 4 + 4 + 4 + 4 + 4
         );
         // Plus the twin of the capacity policy: an index (u16) and an overlap (one scalar).
         let per_node = size_of::<Category<f32, 18, 5>>() + 2 + 4;

@@ -149,6 +149,19 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
         Self::lane_sum(n, |i| x[i].fuzzy_and(w[i]))
     }
 
+    /// [`Scalar::overlap`] of two vectors whose values all lie in `[0, 1]` (at most 32767 of
+    /// them), the same value.
+    ///
+    /// Such terms sum to less than the range of either type, so a saturating sum of them never
+    /// saturates: for `I16F16` the sum is exact integer addition, which does not depend on the
+    /// order of the terms, and runs in one accumulator with plain adds (on a Cortex-M0 a
+    /// saturating add needs an overflow test and a branch per term). `f32` keeps the four-lane
+    /// order, on which its rounding depends.
+    #[inline(always)]
+    fn unit_overlap(x: &[Self], w: &[Self]) -> Self {
+        Self::overlap(x, w)
+    }
+
     /// The sum of `term(0) .. term(n - 1)` in the four-lane order of [`Scalar::overlap`].
     ///
     /// [`Scalar::norm`] and [`Scalar::overlap`] share this order on purpose: for a template
@@ -224,6 +237,18 @@ impl Scalar for f32 {
     fn exp(self) -> Self {
         libm::expf(self)
     }
+    /// The four-lane sum of [`Scalar::overlap`], with each minimum taken as `x < w ? x : w`
+    /// instead of `w < x ? w : x`. The two differ only in the sign of a zero (x = −0, w = +0),
+    /// and a lane sum, which starts at +0, is the same either way. The form lets the compiler
+    /// overwrite the freshly loaded weight instead of copying the input first (one instruction
+    /// less per weight on a Cortex-M4F, which has no `vmin`).
+    #[inline(always)]
+    fn unit_overlap(x: &[Self], w: &[Self]) -> Self {
+        debug_assert_eq!(x.len(), w.len());
+        let n = x.len().min(w.len());
+        let (x, w) = (&x[..n], &w[..n]);
+        Self::lane_sum(n, |i| if x[i] < w[i] { x[i] } else { w[i] })
+    }
 }
 
 #[cfg(feature = "fixed")]
@@ -237,6 +262,115 @@ mod fixed_point {
         from_bits(wide.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32)
     }
 
+    /// The product of two raw I16F16 values, rounded to nearest (ties up) and saturated:
+    /// `clamp((a·b + 2^15) >> 16)`, the definition, computed in 64 bits.
+    #[inline]
+    fn mul_round_wide(a: i32, b: i32) -> i32 {
+        let wide = i64::from(a) * i64::from(b);
+        saturate(|bits| bits, (wide + (1i64 << 15)) >> 16)
+    }
+
+    /// [`mul_round_wide`] on the target's fastest route.
+    ///
+    /// A Cortex-M0 (ARMv6-M) has no 32 × 32 → 64-bit multiply (`muls` keeps the low 32 bits),
+    /// so a 64-bit product is a library call of some 40 instructions; there [`mul_round_split`]
+    /// computes the same function from 32-bit products. ARMv6-M is told apart on stable Rust by
+    /// its lack of 32-bit atomic read-modify-write instructions, which the other 32- and 64-bit
+    /// targets (with a long multiply) have.
+    #[inline]
+    fn mul_round(a: i32, b: i32) -> i32 {
+        if cfg!(target_has_atomic = "32") {
+            mul_round_wide(a, b)
+        } else {
+            mul_round_split(a, b)
+        }
+    }
+
+    /// [`mul_round_wide`] from 32-bit products for two non-negative operands (every weight,
+    /// activity, choice value and confidence); negative ones take the 64-bit route. With
+    /// a = a_h·2^16 + a_l and b = b_h·2^16 + b_l,
+    ///
+    /// (a·b + 2^15) >> 16 = a_h·b_h·2^16 + a_h·b_l + a_l·b_h + ((a_l·b_l + 2^15) >> 16)
+    ///
+    /// exactly (the part shifted out lies below 2^16), and every partial product is below 2^32.
+    /// `tests::split_multiply_is_exact` compares it with the definition.
+    #[inline]
+    fn mul_round_split(a: i32, b: i32) -> i32 {
+        if (a | b) < 0 {
+            return mul_round_wide(a, b);
+        }
+        let (a, b) = (a as u32, b as u32);
+        let (ah, al, bh, bl) = (a >> 16, a & 0xFFFF, b >> 16, b & 0xFFFF);
+        // ≤ (2^16 − 1)² + 2^15 < 2^32.
+        let low = (al * bl + 0x8000) >> 16;
+        // One operand below 1: a_h·b_l + low ≤ (2^15 − 1)(2^16 − 1) + 2^16 − 1 < 2^31.
+        if bh == 0 {
+            return (ah * bl + low) as i32;
+        }
+        if ah == 0 {
+            return (al * bh + low) as i32;
+        }
+        let high = ah * bh;
+        if high >= 0x8000 {
+            return i32::MAX;
+        }
+        // a_h, b_h < 2^15: each product is below 2^31, their sum below 2^32.
+        let mid = ah * bl + al * bh;
+        match (high << 16)
+            .checked_add(mid)
+            .and_then(|r| r.checked_add(low))
+        {
+            Some(r) if r <= i32::MAX as u32 => r as i32,
+            _ => i32::MAX,
+        }
+    }
+
+    /// The raw I16F16 value nearest to `value` (ties to even), saturated; NaN gives 0. This is
+    /// `I16F16::saturating_from_num` (`tests::conversion_from_f32_is_the_crate_s`), computed on
+    /// the bits with integer operations only: a core without an FPU converts every input with
+    /// it.
+    fn raw_from_f32(value: f32) -> i32 {
+        let bits = value.to_bits();
+        let negative = bits >> 31 != 0;
+        let exponent = ((bits >> 23) & 0xFF) as i32;
+        let fraction = bits & 0x7F_FFFF;
+        if exponent == 0xFF && fraction != 0 {
+            return 0; // NaN
+        }
+        // value = ±m·2^e, normal or subnormal; the raw value is m·2^(e + 16).
+        let (m, e) = if exponent == 0 {
+            (fraction, -149)
+        } else {
+            (fraction | 0x80_0000, exponent - 150)
+        };
+        let shift = e + 16;
+        let magnitude: u32 = if shift >= 8 {
+            // m ≥ 2^23 (normal), so m·2^shift ≥ 2^31: saturated (exactly 2^31 for −32768).
+            if m == 0x80_0000 && shift == 8 {
+                1 << 31
+            } else {
+                u32::MAX
+            }
+        } else if shift >= 0 {
+            m << shift
+        } else if shift < -25 {
+            0 // below a quarter of the resolution
+        } else {
+            let s = (-shift) as u32;
+            let (q, rem, half) = (m >> s, m & ((1 << s) - 1), 1 << (s - 1));
+            q + u32::from(rem > half || (rem == half && q & 1 == 1))
+        };
+        if negative {
+            if magnitude >= 1 << 31 {
+                i32::MIN
+            } else {
+                -(magnitude as i32)
+            }
+        } else {
+            i32::try_from(magnitude).unwrap_or(i32::MAX)
+        }
+    }
+
     macro_rules! fixed_scalar {
         ($t:ty, $name:literal) => {
             impl Scalar for $t {
@@ -244,13 +378,11 @@ mod fixed_point {
                 const ONE: Self = <$t>::ONE;
                 const NAME: &'static str = $name;
 
+                /// Rounds to nearest, ties to even, as `saturating_from_num`, computed on the
+                /// bits with integer operations (no soft-float call on a core without an FPU).
                 #[inline]
                 fn from_f32(value: f32) -> Self {
-                    if value.is_nan() {
-                        <$t>::ZERO
-                    } else {
-                        <$t>::saturating_from_num(value)
-                    }
+                    <$t>::from_bits(raw_from_f32(value))
                 }
                 #[inline]
                 fn to_f32(self) -> f32 {
@@ -276,9 +408,7 @@ mod fixed_point {
                 /// average, and template learning keeps minima, so such a bias accumulates.
                 #[inline]
                 fn sat_mul(self, other: Self) -> Self {
-                    let f = <$t>::FRAC_NBITS;
-                    let wide = i64::from(self.to_bits()) * i64::from(other.to_bits());
-                    saturate(<$t>::from_bits, (wide + (1i64 << (f - 1))) >> f)
+                    <$t>::from_bits(mul_round(self.to_bits(), other.to_bits()))
                 }
                 /// Rounds to nearest; a zero divisor gives the largest value.
                 #[inline]
@@ -301,6 +431,21 @@ mod fixed_point {
                 fn exp(self) -> Self {
                     Self::from_f32(libm::expf(self.to_f32()))
                 }
+                /// Out of line: as a function of its own the kernel addresses the template
+                /// from one base register and has every register to itself (inlined into the
+                /// state pass, it spilled on a Cortex-M0: 433 against 408 instructions per node
+                /// and step).
+                #[inline(never)]
+                fn unit_overlap(x: &[Self], w: &[Self]) -> Self {
+                    debug_assert!(x.len() < 32768 && x.len() == w.len());
+                    let mut sum = 0i32;
+                    for (a, b) in x.iter().zip(w) {
+                        debug_assert!(*a >= <$t>::ZERO && *a <= <$t>::ONE);
+                        debug_assert!(*b >= <$t>::ZERO && *b <= <$t>::ONE);
+                        sum = sum.wrapping_add(a.to_bits().min(b.to_bits()));
+                    }
+                    <$t>::from_bits(sum)
+                }
             }
         };
     }
@@ -322,6 +467,85 @@ mod fixed_point {
             assert_eq!(I16F16::from_f32(f32::INFINITY), I16F16::MAX);
             assert_eq!(I16F16::from_f32(1.0), I16F16::ONE);
             assert_eq!(I16F16::from_f32(1e9).exp(), I16F16::MAX);
+        }
+
+        #[test]
+        fn conversion_from_f32_is_the_crate_s() {
+            let reference = |v: f32| {
+                if v.is_nan() {
+                    0
+                } else {
+                    I16F16::saturating_from_num(v).to_bits()
+                }
+            };
+            let check = |bits: u32| {
+                let v = f32::from_bits(bits);
+                assert_eq!(raw_from_f32(v), reference(v), "{v:e} ({bits:#x})");
+            };
+            // Every exponent, with fractions around the rounding points (ties, ±1 unit).
+            for sign in [0, 1u32 << 31] {
+                for exponent in 0..=255u32 {
+                    for low in 0..64u32 {
+                        for high in [0, 1, 0x3F_0000, 0x40_0000, 0x7F_0000] {
+                            let fraction = (high | low | (low << 7) | (low << 13)) & 0x7F_FFFF;
+                            check(sign | exponent << 23 | fraction);
+                            check(sign | exponent << 23 | (0x7F_FFFF - fraction));
+                        }
+                    }
+                }
+            }
+            // A stride through every bit pattern.
+            for bits in (0..=u32::MAX).step_by(9973) {
+                check(bits);
+            }
+            // Every value of [0, 1] near the resolution's ties.
+            for raw in 0..=65536u32 {
+                let v = raw as f32 / 65536.0;
+                for d in -3i32..=3 {
+                    check(v.to_bits().wrapping_add_signed(d));
+                    check((v + 0.5 / 65536.0).to_bits().wrapping_add_signed(d));
+                }
+            }
+        }
+
+        #[test]
+        fn split_multiply_is_exact() {
+            let mut edges = std::vec::Vec::new();
+            for base in [
+                0i32,
+                1 << 15,
+                1 << 16,
+                1 << 17,
+                1 << 20,
+                1 << 24,
+                1 << 30,
+                i32::MAX,
+            ] {
+                for d in -3..=3 {
+                    edges.push(base.saturating_add(d));
+                    edges.push(base.saturating_sub(d).wrapping_neg());
+                }
+            }
+            edges.push(i32::MIN);
+            for &a in &edges {
+                for &b in &edges {
+                    assert_eq!(mul_round_split(a, b), mul_round_wide(a, b), "{a} * {b}");
+                }
+            }
+            let mut seed = 12345u64;
+            for _ in 0..2_000_000 {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let (a, b) = ((seed >> 32) as i32, seed as i32);
+                // Every magnitude, from 1 bit to 31.
+                let (a, b) = (a >> (seed >> 59), b >> ((seed >> 54) & 31));
+                assert_eq!(mul_round_split(a, b), mul_round_wide(a, b), "{a} * {b}");
+            }
+            // The operation itself, on whichever route the target takes.
+            let half = I16F16::from_f32(0.5);
+            assert_eq!(I16F16::from_bits(3).sat_mul(half), I16F16::from_bits(2));
+            assert_eq!(I16F16::MAX.sat_mul(I16F16::MAX), I16F16::MAX);
         }
 
         #[test]

@@ -27,7 +27,7 @@ use rand_core::Rng;
 
 use crate::error::{Channel, Error, InputError};
 use crate::field::{self, ActionSet, InputPolicy, Pattern};
-use crate::network::{Choice, Falcon, LearnOutcome, Winner};
+use crate::network::{Choice, Falcon, LearnOutcome, ValueQuery, Winner};
 use crate::params::{Config, Exploration, QReadout, SarsaMode, TdRule};
 use crate::policy::{self, EpsilonSchedule};
 use crate::scalar::Scalar;
@@ -94,74 +94,126 @@ struct Pending<S, const STATE: usize> {
     winner: Option<Choice<S>>,
 }
 
-/// The state overlaps |s ∧ w_j^c1| of every committed node, kept between the calls of a step.
+/// The state overlaps |s ∧ w_j^c1| and state terms of every committed node (see
+/// [`Falcon::state_terms`]), and the value query of the state, kept between the calls of a step.
 ///
 /// A TD-FALCON step needs the overlaps of the next state s' with every state template three
 /// times: for the TD target's next-state predictions, for the next step's predictions (same
 /// state), and for that step's learning search. The network changes in at most one node per
 /// learning presentation, so the agent computes them once, refreshes the changed nodes after
-/// learning, and reads no state template twice. Two buffers: the overlaps of the current state
-/// and, during `learn`, those of the next one.
+/// learning, and reads no state template twice. Two buffers: the values of the current state
+/// and, during `learn`, those of the next one; 16 bytes per node for `f32` and `I16F16`.
+///
+/// The value query of s' (the best node per action, [`ValueQuery`]) is kept as well and
+/// brought up to date for the changed nodes, so the next step's `act` at s' makes no pass over
+/// the nodes at all.
 #[derive(Debug, Clone)]
-struct OverlapCache<S, const STATE: usize, const CAP: usize> {
-    buffers: [[S; CAP]; 2],
+struct OverlapCache<S, const STATE: usize, const ACTION: usize, const CAP: usize> {
+    overlaps: [[S; CAP]; 2],
+    terms: [[S; CAP]; 2],
     current: usize,
     state: Option<[S; STATE]>,
+    /// The value query of the state in `state` (with the current buffer), or of the next state
+    /// (with the spare buffer) between `fill_spare` and `promote` (`query_is_spare`).
+    query: Option<ValueQuery<S, ACTION>>,
+    query_is_spare: bool,
 }
 
-impl<S: Scalar, const STATE: usize, const CAP: usize> OverlapCache<S, STATE, CAP> {
+impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
+    OverlapCache<S, STATE, ACTION, CAP>
+{
+    #[inline(always)]
     fn new() -> Self {
         Self {
-            buffers: [[S::ZERO; CAP]; 2],
+            overlaps: [[S::ZERO; CAP]; 2],
+            terms: [[S::ZERO; CAP]; 2],
             current: 0,
             state: None,
+            query: None,
+            query_is_spare: false,
         }
     }
 
-    /// The overlaps of `state`, if they are the cached ones.
-    fn of(&self, state: &[S; STATE]) -> Option<&[S]> {
-        (self.state.as_ref() == Some(state)).then(|| &self.buffers[self.current][..])
+    /// The overlaps and terms of `state`, if they are the cached ones.
+    fn of(&self, state: &[S; STATE]) -> Option<(&[S], &[S])> {
+        (self.state.as_ref() == Some(state)).then(|| {
+            (
+                &self.overlaps[self.current][..],
+                &self.terms[self.current][..],
+            )
+        })
     }
 
-    /// Computes the overlaps of `state` into the current buffer.
-    fn fill<const ACTION: usize>(
-        &mut self,
-        net: &Falcon<S, STATE, ACTION, CAP>,
-        state: &[S; STATE],
-    ) {
-        net.state_overlaps(state, &mut self.buffers[self.current]);
-        self.state = Some(*state);
+    /// The value query of `state`, if it is the cached one.
+    fn query_of(&self, state: &[S; STATE]) -> Option<&ValueQuery<S, ACTION>> {
+        self.query
+            .as_ref()
+            .filter(|_| !self.query_is_spare && self.state.as_ref() == Some(state))
     }
 
-    /// Computes the overlaps of the next state into the spare buffer.
-    fn fill_spare<const ACTION: usize>(
-        &mut self,
-        net: &Falcon<S, STATE, ACTION, CAP>,
-        state: &[S; STATE],
-    ) {
-        net.state_overlaps(state, &mut self.buffers[1 - self.current]);
-    }
-
-    /// The spare buffer.
-    fn spare(&self) -> &[S] {
-        &self.buffers[1 - self.current]
-    }
-
-    /// After learning: refreshes the changed nodes in the spare buffer and makes it current.
-    fn promote<const ACTION: usize>(
-        &mut self,
-        net: &Falcon<S, STATE, ACTION, CAP>,
-        state: &[S; STATE],
-        changed: impl Iterator<Item = usize>,
-    ) {
-        let spare = &mut self.buffers[1 - self.current];
-        for j in changed {
-            if let Some(slot) = spare.get_mut(j) {
-                *slot = net.state_overlap(j, state);
+    /// Computes the values of `state` into buffer `b`, and its value query.
+    fn fill_buffer(&mut self, b: usize, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
+        self.query = None;
+        self.query_is_spare = b != self.current;
+        if let (Some(o), Some(t)) = (self.overlaps.get_mut(b), self.terms.get_mut(b)) {
+            if net.caches_queries() {
+                self.query = Some(net.state_terms_and_query(state, o, t));
+            } else {
+                net.state_terms(state, o, t);
             }
         }
-        self.current = 1 - self.current;
+    }
+
+    /// Computes the values of `state` into the current buffer.
+    fn fill(&mut self, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
+        self.fill_buffer(self.current, net, state);
         self.state = Some(*state);
+    }
+
+    /// Computes the values of the next state into the spare buffer.
+    fn fill_spare(&mut self, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
+        self.fill_buffer(1 - self.current, net, state);
+    }
+
+    /// The spare buffer's terms.
+    fn spare_terms(&self) -> &[S] {
+        &self.terms[1 - self.current]
+    }
+
+    /// After learning: refreshes the changed nodes in the spare buffer and the value query,
+    /// and makes the spare buffer current.
+    fn promote(
+        &mut self,
+        net: &Falcon<S, STATE, ACTION, CAP>,
+        state: &[S; STATE],
+        changed: impl Iterator<Item = usize> + Clone,
+    ) {
+        let spare = 1 - self.current;
+        for j in changed.clone() {
+            let (o, t) = net.state_term(j, state);
+            if let (Some(os), Some(ts)) = (
+                self.overlaps[spare].get_mut(j),
+                self.terms[spare].get_mut(j),
+            ) {
+                *os = o;
+                *ts = t;
+            }
+        }
+        match &mut self.query {
+            Some(query) if self.query_is_spare => {
+                net.refresh_query(query, &self.terms[spare], changed)
+            }
+            _ => self.query = None,
+        }
+        self.query_is_spare = false;
+        self.current = spare;
+        self.state = Some(*state);
+    }
+
+    /// Forgets everything.
+    fn clear(&mut self) {
+        self.state = None;
+        self.query = None;
     }
 }
 
@@ -207,13 +259,14 @@ pub struct TdFalcon<S: Scalar, const STATE: usize, const ACTION: usize, const CA
     pending: Option<Pending<S, STATE>>,
     next_action: Option<usize>,
     stats: TdStats,
-    cache: OverlapCache<S, STATE, CAP>,
+    cache: OverlapCache<S, STATE, ACTION, CAP>,
 }
 
 impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     TdFalcon<S, STATE, ACTION, CAP>
 {
     /// An agent with an empty network.
+    #[inline(always)]
     pub fn new(config: &Config) -> Self {
         let p = config.params();
         let t = &p.td;
@@ -326,7 +379,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         if self.cache.of(&state).is_none() {
             self.cache.fill(&self.net, &state);
         }
-        let choices = self.choices(&state, valid, self.cache.of(&state));
+        let choices = match self.cache.query_of(&state) {
+            Some(query) => query.finish(valid),
+            None => self.choices(&state, valid, self.cache.of(&state).map(|(_, t)| t)),
+        };
         let q = self.q_of(&choices);
         let action = match self.next_action.take().filter(|&a| valid.contains(a)) {
             Some(a) => a,
@@ -402,14 +458,14 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         };
         let gamma = self.net.contribution();
         let outcome = match self.cache.of(&pending.state) {
-            Some(o) => self
+            Some((o, t)) => self
                 .net
-                .learn_with_state_overlaps(&pattern, &gamma, o, pending.winner),
+                .learn_with_state_terms(&pattern, &gamma, o, t, pending.winner),
             None => self.net.learn(&pattern, &gamma),
         };
         match next_state {
             Some(s) => self.cache.promote(&self.net, &s, outcome.changed_nodes()),
-            None => self.cache.state = None,
+            None => self.cache.clear(),
         }
         if let LearnOutcome::Resonated { index } = outcome {
             self.net.reinforce(index);
@@ -442,15 +498,14 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         field::load(state, Channel::State, self.input_policy)
     }
 
-    /// Q(s, a) for the valid actions (spec §6.2).
-    /// Q(s, a) for the valid actions (spec §6.2), from cached state overlaps if given.
+    /// Q(s, a) for the valid actions (spec §6.2), from cached state terms if given.
     fn predict_q(
         &self,
         state: &[S; STATE],
         valid: ActionSet,
-        overlaps: Option<&[S]>,
+        terms: Option<&[S]>,
     ) -> [Option<S>; ACTION] {
-        self.q_of(&self.choices(state, valid, overlaps))
+        self.q_of(&self.choices(state, valid, terms))
     }
 
     /// The value query's winner for every valid action.
@@ -458,13 +513,13 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         &self,
         state: &[S; STATE],
         valid: ActionSet,
-        overlaps: Option<&[S]>,
+        terms: Option<&[S]>,
     ) -> [Option<Choice<S>>; ACTION] {
         let gamma = self.net.contribution();
-        match overlaps {
-            Some(o) => self
+        match terms {
+            Some(t) => self
                 .net
-                .predict_actions_with_state_overlaps(state, o, valid, &gamma),
+                .predict_actions_with_state_terms(state, t, valid, &gamma),
             None => self.net.predict_actions(state, valid, &gamma),
         }
     }
@@ -497,7 +552,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         rng: &mut R,
     ) -> S {
         self.cache.fill_spare(&self.net, state);
-        let q = self.predict_q(state, valid, Some(self.cache.spare()));
+        let q = match self.cache.query.filter(|_| self.cache.query_is_spare) {
+            Some(query) => self.q_of(&query.finish(valid)),
+            None => self.predict_q(state, valid, Some(self.cache.spare_terms())),
+        };
         if !self.td.rule.is_sarsa() {
             return q
                 .iter()
@@ -596,6 +654,53 @@ mod tests {
             a.learn(0.0, Next::Failure, &mut rng).unwrap();
             a.end_trial();
         }
+    }
+
+    /// The value query the agent keeps across steps (updated for the changed node only) is
+    /// the one a fresh query computes, on a full network whose capacity policy rewrites nodes.
+    #[test]
+    fn kept_value_query_equals_a_fresh_one() {
+        let mut p = Params::delayed_reward();
+        p.vigilance = [0.9, 0.2, 0.5];
+        let mut a = TdFalcon::<f32, 4, 3, 6>::new(&p.check().unwrap());
+        let mut rng = Pcg32::seed_from_u64(3);
+        let mut seed = 17u32;
+        let mut next = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / 16_777_216.0
+        };
+        let (mut kept, mut rewritten) = (0, 0);
+        let mut s = [0.5, 0.5, 1.0, 0.0];
+        for step in 0..3000 {
+            a.act(&s, ActionSet::all(3), &mut rng).unwrap();
+            let x = next();
+            let s2 = [x, 1.0 - x, (step % 2) as f32, ((step + 1) % 2) as f32];
+            let r = a.learn(
+                next(),
+                Next::Continue {
+                    state: &s2,
+                    valid: ActionSet::all(3),
+                },
+                &mut rng,
+            );
+            if matches!(
+                r.unwrap().outcome,
+                LearnOutcome::Evicted { .. } | LearnOutcome::Merged { .. }
+            ) {
+                rewritten += 1;
+            }
+            let gamma = a.network().contribution();
+            let fresh = a.network().predict_actions(&s2, ActionSet::all(3), &gamma);
+            if let Some(q) = a.cache.query_of(&s2) {
+                kept += 1;
+                assert_eq!(q.finish(ActionSet::all(3)), fresh, "step {step}");
+            }
+            s = s2;
+        }
+        assert!(
+            kept > 2900 && rewritten > 100,
+            "{kept} kept, {rewritten} rewritten"
+        );
     }
 
     #[test]
