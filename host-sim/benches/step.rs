@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the core's step against the network size (16 to 1024 committed
 //! nodes, grown by real minefield learning), for `f32` and `I16F16`, with prediction (the value
-//! query of every valid action) and a whole sense-act-learn step measured separately.
+//! query of every valid action), learning alone (the TD update and the learning search after an
+//! action) and a whole sense-act-learn step measured separately.
 //!
 //! `cargo bench -p host-sim --bench step`. Timings on a shared 2-core machine are noisy; the
 //! CI budget uses instruction counts instead (`.ci/budget.sh`).
@@ -8,7 +9,7 @@
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use falcon_core::Scalar;
 use fixed::types::I16F16;
-use host_sim::bench::{World, core_step, grow};
+use host_sim::bench::{World, core_act, core_learn, core_step, grow};
 use std::hint::black_box;
 
 const SIZES: [usize; 4] = [16, 64, 256, 1024];
@@ -20,11 +21,24 @@ fn bench_scalar<S: Scalar>(c: &mut Criterion, name: &str) {
         group.bench_function(format!("predict/{nodes}"), |b| {
             b.iter(|| black_box(agent.q_values(black_box(world.state()), world.valid())))
         });
+        group.bench_function(format!("learn/{nodes}"), |b| {
+            b.iter_batched_ref(
+                || {
+                    let (mut a, mut w) = (agent.clone(), world.clone());
+                    let (step, done) = core_act(&mut a, &mut w);
+                    (a, w, step, done)
+                },
+                |(a, w, step, done)| core_learn(a, w, step, *done),
+                // One fresh copy per iteration, just written, so in cache, like the agent of a
+                // running device (a batch of copies would measure cache misses).
+                BatchSize::PerIteration,
+            )
+        });
         group.bench_function(format!("sense-act-learn/{nodes}"), |b| {
             b.iter_batched_ref(
                 || (agent.clone(), world.clone()),
                 |(a, w): &mut (_, World)| core_step(a, w),
-                BatchSize::SmallInput,
+                BatchSize::PerIteration,
             )
         });
     }

@@ -134,12 +134,23 @@ fn next_of(step: &Step) -> Next<'_> {
 
 /// One sense-act-learn step of the core agent in `world`.
 pub fn core_step<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World) {
+    let (step, done) = core_act(agent, world);
+    core_learn(agent, world, &step, done);
+}
+
+/// The first half of [`core_step`]: the agent acts and the world moves; returns the world's
+/// step and whether the trial ended.
+pub fn core_act<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World) -> (Step, bool) {
     let a = agent
         .act(&world.obs.state, valid(&world.obs), &mut world.rng)
         .expect("valid input");
-    let (step, done) = world.step(a);
+    world.step(a)
+}
+
+/// The second half of [`core_step`]: the agent learns from `step`.
+pub fn core_learn<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World, step: &Step, done: bool) {
     agent
-        .learn(step.reward, next_of(&step), &mut world.rng)
+        .learn(step.reward, next_of(step), &mut world.rng)
         .expect("valid input");
     if done {
         agent.end_trial();
