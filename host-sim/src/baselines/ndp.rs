@@ -635,25 +635,7 @@ mod tests {
         let mut env = Minefield::new(FieldConfig::default(), seed).unwrap();
         let mut rng = Pcg32::seed_from_u64(seed ^ 7);
         let mut agent = DirectNdp::new(params());
-        let mut actions = Vec::new();
-        for t in 0..trials {
-            let mut obs = if t == 0 {
-                env.observation()
-            } else {
-                env.reset(None)
-            };
-            loop {
-                let a = agent.act(&obs, &mut rng);
-                actions.push(a);
-                let step = env.step(a).unwrap();
-                agent.learn(&step, &mut rng);
-                obs = step.observation;
-                if step.outcome.is_some() {
-                    break;
-                }
-            }
-            agent.end_trial();
-        }
+        let actions = crate::baselines::play(&mut agent, &mut env, &mut rng, trials);
         (actions, agent.critic_network().hidden_weights().to_vec())
     }
 

@@ -347,25 +347,7 @@ mod tests {
             let mut agent = TabularQ::new(p);
             let mut env = Minefield::new(FieldConfig::default(), seed).unwrap();
             let mut rng = Pcg32::seed_from_u64(seed + 1);
-            let mut actions = Vec::new();
-            for t in 0..50 {
-                let mut obs = if t == 0 {
-                    env.observation()
-                } else {
-                    env.reset(None)
-                };
-                loop {
-                    let a = agent.act(&obs, &mut rng);
-                    actions.push(a);
-                    let step = env.step(a).unwrap();
-                    agent.learn(&step, &mut rng);
-                    obs = step.observation;
-                    if step.outcome.is_some() {
-                        break;
-                    }
-                }
-                agent.end_trial();
-            }
+            let actions = crate::baselines::play(&mut agent, &mut env, &mut rng, 50);
             (actions, agent.q.clone())
         };
         assert_eq!(run(2), run(2));
