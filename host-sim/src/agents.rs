@@ -174,8 +174,27 @@ fn build_with<S: Scalar + Send + 'static, const CAP: usize>(spec: &AgentSpec) ->
     }
 }
 
-fn valid(observation: &Observation) -> ActionSet {
+/// The moves valid in `observation`, as the core's action set.
+pub fn valid(observation: &Observation) -> ActionSet {
     ActionSet::from_mask(u32::from(observation.valid))
+}
+
+/// What came after a minefield step, as TD-FALCON's [`Next`]: the target is a success, a mine a
+/// failure, a timeout a truncation (the next state bootstraps), anything else a continuation.
+pub fn next_of(step: &Step) -> Next<'_> {
+    let obs = &step.observation;
+    match step.outcome {
+        Some(Outcome::Target) => Next::Success,
+        Some(Outcome::Mine) => Next::Failure,
+        Some(Outcome::Timeout) => Next::Truncated {
+            state: &obs.state,
+            valid: valid(obs),
+        },
+        None => Next::Continue {
+            state: &obs.state,
+            valid: valid(obs),
+        },
+    }
 }
 
 /// A TD-FALCON agent and the number of patterns its capacity policy merged.
@@ -191,19 +210,7 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Td<S, CAP> {
     }
 
     fn learn(&mut self, step: &Step, rng: &mut Pcg32) {
-        let obs = &step.observation;
-        let next = match step.outcome {
-            Some(Outcome::Target) => Next::Success,
-            Some(Outcome::Mine) => Next::Failure,
-            Some(Outcome::Timeout) => Next::Truncated {
-                state: &obs.state,
-                valid: valid(obs),
-            },
-            None => Next::Continue {
-                state: &obs.state,
-                valid: valid(obs),
-            },
-        };
+        let next = next_of(step);
         let report = self
             .0
             .learn(step.reward, next, rng)

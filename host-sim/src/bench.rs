@@ -18,12 +18,13 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use falcon_core::{ActionSet, Next, Params, Scalar, TdFalcon};
+use falcon_core::{ActionSet, Params, Scalar, TdFalcon};
 use minefield::{Config as FieldConfig, Minefield, Observation, Outcome, Step};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 use serde_json::json;
 
+use crate::agents::{next_of, valid};
 use crate::cli::CliError;
 use crate::reference::{RefNext, RefNode, RefParams, RefTdAgent, RefTdRule};
 use crate::report::write_atomic;
@@ -109,26 +110,6 @@ impl World {
     /// The actions valid now.
     pub fn valid(&self) -> ActionSet {
         valid(&self.obs)
-    }
-}
-
-fn valid(obs: &Observation) -> ActionSet {
-    ActionSet::from_mask(u32::from(obs.valid))
-}
-
-fn next_of(step: &Step) -> Next<'_> {
-    let o = &step.observation;
-    match step.outcome {
-        Some(Outcome::Target) => Next::Success,
-        Some(Outcome::Mine) => Next::Failure,
-        Some(Outcome::Timeout) => Next::Truncated {
-            state: &o.state,
-            valid: valid(o),
-        },
-        None => Next::Continue {
-            state: &o.state,
-            valid: valid(o),
-        },
     }
 }
 

@@ -70,8 +70,8 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use falcon_core::{
-    ActionSet, CapacityPolicy, Category, Exploration, Feedback, InputPolicy, LearnOutcome, Next,
-    Params, Pattern, QReadout, RFalcon, SarsaMode, TdFalcon, TdRule, Winner,
+    CapacityPolicy, Category, Exploration, Feedback, InputPolicy, LearnOutcome, Next, Params,
+    Pattern, QReadout, RFalcon, SarsaMode, TdFalcon, TdRule, Winner,
 };
 use minefield::{
     ACTIONS, Config as FieldConfig, Minefield, Observation, Outcome, RewardScheme, STATE_DIM, Step,
@@ -79,7 +79,7 @@ use minefield::{
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 
-use crate::agents::{AgentKind, CAPACITIES, DEFAULT_CAPACITY};
+use crate::agents::{AgentKind, CAPACITIES, DEFAULT_CAPACITY, valid};
 use crate::cli::{CliError, OptionArgs, Readout, Reward};
 use crate::experiment::run_seeds;
 use crate::reference::{
@@ -1347,10 +1347,6 @@ fn widen(values: &[f32]) -> Vec<f64> {
     values.iter().map(|&v| f64::from(v)).collect()
 }
 
-fn valid_set(observation: &Observation) -> ActionSet {
-    ActionSet::from_mask(u32::from(observation.valid))
-}
-
 fn one_hot(a: usize) -> Vec<f64> {
     let mut v = vec![0.0; ACTIONS];
     v[a] = 1.0;
@@ -1465,7 +1461,7 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
     }
 
     fn query(&self, observation: &Observation, label: &str) -> Query {
-        let valid = valid_set(observation);
+        let valid = valid(observation);
         let net = self.core.network();
         let choices = net.predict_actions(&observation.state, valid, &net.contribution());
         let core_q = self
@@ -1508,7 +1504,7 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
         let state = widen(&observation.state);
         let a = self
             .core
-            .act(&observation.state, valid_set(observation), core)
+            .act(&observation.state, valid(observation), core)
             .expect("the minefield gives valid input");
         let b = self.reference.act(&state, observation.valid, reference);
         self.state = state;
@@ -1526,7 +1522,7 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
 
     fn learn(&mut self, step: &Step, core: &mut Pcg32, reference: &mut Pcg32) -> Learned {
         let obs = &step.observation;
-        let valid = valid_set(obs);
+        let valid = valid(obs);
         let state = widen(&obs.state);
         let (next, ref_next) = match step.outcome {
             Some(Outcome::Target) => (Next::Success, RefNext::Success),
@@ -1672,7 +1668,7 @@ impl<const CAP: usize> Pair for ReactivePair<CAP> {
         let state = widen(&observation.state);
         let a = self
             .core
-            .act(&observation.state, valid_set(observation), core)
+            .act(&observation.state, valid(observation), core)
             .expect("the minefield gives valid input");
         let b = self.reference.act(&state, observation.valid, reference);
         self.state = state;

@@ -21,7 +21,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use falcon_core::snapshot::{self, ScalarKind, SnapshotInfo, SnapshotKind};
-use falcon_core::{ActionSet, Exploration, Params, RFalcon, Scalar, TdFalcon, TdRule, TdStats};
+use falcon_core::{Exploration, Params, RFalcon, Scalar, TdFalcon, TdRule, TdStats};
 use fixed::types::I16F16;
 use minefield::{ACTIONS, BEARINGS, Config as FieldConfig, Minefield, Observation, Outcome};
 use minefield::{RewardScheme, SONARS, STATE_DIM};
@@ -30,6 +30,7 @@ use rand_pcg::Pcg32;
 use serde_json::json;
 
 use crate::agents::CAPACITIES;
+use crate::agents::valid;
 use crate::cli::CliError;
 use crate::report;
 
@@ -137,10 +138,6 @@ pub trait LoadedAgent: Send {
     fn network_stats(&self) -> falcon_core::Stats;
     /// A TD agent's counters and ε.
     fn td_state(&self) -> Option<(TdStats, f32)>;
-}
-
-fn valid(observation: &Observation) -> ActionSet {
-    ActionSet::from_mask(u32::from(observation.valid))
 }
 
 fn views<S: Scalar, const CAP: usize>(
