@@ -474,25 +474,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         gamma: &[S; 3],
     ) -> [Option<Choice<S>>; ACTION] {
         debug_assert!(!self.uses_contribution(gamma) || self.terms_are_current(state, state_terms));
-        self.predict_actions_inner(state, valid, gamma, Some(StateCache::Terms(state_terms)))
-    }
-
-    /// [`Falcon::predict_actions`] with the state overlaps of every committed node given (see
-    /// [`Falcon::state_overlaps`]): no state template is read. Identical results when the
-    /// overlaps are current.
-    pub fn predict_actions_with_state_overlaps(
-        &self,
-        state: &[S; STATE],
-        state_overlaps: &[S],
-        valid: ActionSet,
-        gamma: &[S; 3],
-    ) -> [Option<Choice<S>>; ACTION] {
-        self.predict_actions_inner(
-            state,
-            valid,
-            gamma,
-            Some(StateCache::Overlaps(state_overlaps)),
-        )
+        self.predict_actions_inner(state, valid, gamma, Some(state_terms))
     }
 
     fn predict_actions_inner(
@@ -500,7 +482,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         state: &[S; STATE],
         valid: ActionSet,
         gamma: &[S; 3],
-        cache: Option<StateCache<'_, S>>,
+        terms: Option<&[S]>,
     ) -> [Option<Choice<S>>; ACTION] {
         let mut out = [None; ACTION];
         if self.params.predict_with_vigilance {
@@ -519,25 +501,15 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             return out;
         }
         let gamma_state = gamma[0];
-        match cache {
-            Some(StateCache::Terms(terms)) if self.uses_contribution(gamma) => self
-                .predict_actions_by(state, valid, gamma, |j, _| {
+        match terms {
+            Some(terms) if self.uses_contribution(gamma) => {
+                self.predict_actions_by(state, valid, gamma, |j, _| {
                     terms.get(j).copied().unwrap_or(S::ZERO)
-                }),
-            Some(StateCache::Terms(_)) | None => {
-                self.predict_actions_by(state, valid, gamma, |_, node| {
-                    state_term(gamma_state, S::overlap(state, &node.state), node)
                 })
             }
-            Some(StateCache::Overlaps(o)) => {
-                self.predict_actions_by(state, valid, gamma, |j, node| {
-                    let o = o
-                        .get(j)
-                        .copied()
-                        .unwrap_or_else(|| S::overlap(state, &node.state));
-                    state_term(gamma_state, o, node)
-                })
-            }
+            _ => self.predict_actions_by(state, valid, gamma, |_, node| {
+                state_term(gamma_state, S::overlap(state, &node.state), node)
+            }),
         }
     }
 
@@ -657,38 +629,17 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     }
 
     /// [`Falcon::learn`] with work a value query already did: the state overlaps
-    /// |x_1 ∧ w_j^c1| of every committed node (as [`Falcon::state_overlaps`] computes them for
-    /// `pattern`'s state), and optionally `winner`, the winner that [`Falcon::predict_actions`]
-    /// found for `pattern`'s state and one-hot action.
+    /// |x_1 ∧ w_j^c1| and state terms of every committed node (as [`Falcon::state_terms`]
+    /// computes them for `pattern`'s state), and optionally `winner`, the winner that
+    /// [`Falcon::predict_actions`] found for `pattern`'s state and one-hot action. The learning
+    /// search then reads no state template and computes no state term (with a `gamma` other
+    /// than the configured contribution vector the terms are not used).
     ///
     /// With the reward channel out of the competition (γ_3 = 0) and no prediction vigilance,
     /// the value query's winner has the same choice value as the first candidate of the learning
     /// search, so the search starts there and computes the other nodes' choice values only if
     /// that node is reset. The result is identical to [`Falcon::learn`] when the inputs are
     /// current (checked by `debug_assert!`).
-    pub fn learn_with_state_overlaps(
-        &mut self,
-        pattern: &Pattern<S, STATE, ACTION>,
-        gamma: &[S; 3],
-        state_overlaps: &[S],
-        winner: Option<Choice<S>>,
-    ) -> LearnOutcome {
-        debug_assert!(
-            self.nodes
-                .iter()
-                .zip(state_overlaps)
-                .all(|(n, &o)| { o == S::overlap(&pattern.state, &n.state) })
-        );
-        let hint_valid = gamma[2] == S::ZERO && !self.params.predict_with_vigilance;
-        let first = winner.filter(|_| hint_valid);
-        self.debug_check_hint(pattern, gamma, state_overlaps, first);
-        self.learn_inner(pattern, gamma, Some(state_overlaps), None, first)
-    }
-
-    /// [`Falcon::learn_with_state_overlaps`] with the state terms of [`Falcon::state_terms`]
-    /// too: the learning search then computes no state term (with a `gamma` other than the
-    /// configured contribution vector the terms are not used). Identical results to
-    /// [`Falcon::learn`] when the inputs are current (checked by `debug_assert!`).
     pub fn learn_with_state_terms(
         &mut self,
         pattern: &Pattern<S, STATE, ACTION>,
@@ -697,6 +648,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         state_terms: &[S],
         winner: Option<Choice<S>>,
     ) -> LearnOutcome {
+        debug_assert!(
+            self.nodes
+                .iter()
+                .zip(state_overlaps)
+                .all(|(n, &o)| o == S::overlap(&pattern.state, &n.state))
+        );
         debug_assert!(self.terms_are_current(&pattern.state, state_terms));
         let terms = Some(state_terms).filter(|_| self.uses_contribution(gamma));
         let hint_valid = gamma[2] == S::ZERO && !self.params.predict_with_vigilance;
@@ -725,22 +682,6 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         }
         #[cfg(not(debug_assertions))]
         let _ = (pattern, gamma, state_overlaps, first);
-    }
-
-    /// The state overlaps |state ∧ w_j^c1| of every committed node, into `out` (which should
-    /// hold at least [`Falcon::len`] values; extra entries are left alone). This is the one pass
-    /// over the state templates that a TD-FALCON step needs.
-    pub fn state_overlaps(&self, state: &[S; STATE], out: &mut [S]) {
-        for (o, node) in out.iter_mut().zip(self.nodes.iter()) {
-            *o = S::overlap(state, &node.state);
-        }
-    }
-
-    /// The state overlap |state ∧ w_j^c1| of node `j` (0 for an unknown index).
-    pub fn state_overlap(&self, j: usize, state: &[S; STATE]) -> S {
-        self.nodes
-            .get(j)
-            .map_or(S::ZERO, |n| S::overlap(state, &n.state))
     }
 
     /// The state overlaps |state ∧ w_j^c1| of every committed node into `overlaps`, and their
@@ -1587,15 +1528,6 @@ fn one_hot_index<S: Scalar>(action: &[S]) -> Option<usize> {
 #[inline]
 fn cached<S: Scalar>(cache: Option<&[S]>, j: usize) -> Option<S> {
     cache.and_then(|c| c.get(j).copied())
-}
-
-/// What a caller computed for the input's state, per committed node.
-#[derive(Clone, Copy)]
-enum StateCache<'a, S> {
-    /// The state overlaps |x_1 ∧ w_j1|.
-    Overlaps(&'a [S]),
-    /// The state terms of [`Falcon::state_terms`].
-    Terms(&'a [S]),
 }
 
 /// The state channel's term of Eq. (1) for `node` with state overlap `overlap` (0 if γ_1 = 0).
