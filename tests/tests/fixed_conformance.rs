@@ -18,10 +18,13 @@
 
 mod common;
 
-use common::{Script, core_outcome, minefield_state, one_hot, ref_outcome, ref_params, winner};
-use falcon_core::{Category, Falcon, InputPolicy, Params, Pattern, Scalar};
+use common::{
+    Script, core_outcome, minefield_state, one_hot, ref_outcome, ref_params, widen, widen_nodes,
+    widen_scalars as wide, winner,
+};
+use falcon_core::{Falcon, InputPolicy, Params, Pattern, Scalar};
 use fixed::types::I16F16;
-use host_sim::reference::{RefNetwork, RefNode};
+use host_sim::reference::RefNetwork;
 
 /// Choice values of the fixed-point core against the reference, and the near-tie margin.
 const CHOICE_TOL: f64 = 2e-4;
@@ -29,27 +32,6 @@ const CHOICE_TOL: f64 = 2e-4;
 const DELTA: f64 = 1.0 / 65_536.0;
 
 type Core = Falcon<I16F16, 18, 5, 16>;
-
-fn widen(v: &[f32]) -> Vec<f64> {
-    v.iter().map(|&x| f64::from(x)).collect()
-}
-
-fn wide(v: &[I16F16]) -> Vec<f64> {
-    v.iter().map(|x| f64::from(x.to_f32())).collect()
-}
-
-fn widen_nodes(nodes: &[Category<I16F16, 18, 5>]) -> Vec<RefNode> {
-    nodes
-        .iter()
-        .map(|n| RefNode {
-            state: wide(n.state_template()),
-            action: wide(n.action_template()),
-            reward: wide(n.reward_template()),
-            confidence: f64::from(n.confidence().to_f32()),
-            last_used: u64::from(n.last_used()),
-        })
-        .collect()
-}
 
 /// A value on the grid of 2⁻⁸.
 fn grid(script: &mut Script) -> f32 {

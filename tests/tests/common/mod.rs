@@ -26,7 +26,7 @@
 
 #![allow(dead_code)]
 
-use falcon_core::{Category, Falcon, LearnOutcome, Params, Winner};
+use falcon_core::{Category, Falcon, LearnOutcome, Params, Scalar, Winner};
 use host_sim::compare;
 use host_sim::reference::{RefLearnOutcome, RefNetwork, RefNode, RefParams};
 
@@ -101,15 +101,22 @@ pub fn winner(w: Winner) -> Option<usize> {
     }
 }
 
+/// Scalars (`f32` or `I16F16`, both exact in `f64`) widened to `f64`.
+pub fn widen_scalars<T: Scalar>(v: &[T]) -> Vec<f64> {
+    v.iter().map(|&x| f64::from(x.to_f32())).collect()
+}
+
 /// The core's nodes as reference nodes.
-pub fn widen_nodes<const S: usize, const A: usize>(nodes: &[Category<f32, S, A>]) -> Vec<RefNode> {
+pub fn widen_nodes<T: Scalar, const S: usize, const A: usize>(
+    nodes: &[Category<T, S, A>],
+) -> Vec<RefNode> {
     nodes
         .iter()
         .map(|n| RefNode {
-            state: widen(n.state_template()),
-            action: widen(n.action_template()),
-            reward: widen(n.reward_template()),
-            confidence: f64::from(n.confidence()),
+            state: widen_scalars(n.state_template()),
+            action: widen_scalars(n.action_template()),
+            reward: widen_scalars(n.reward_template()),
+            confidence: f64::from(n.confidence().to_f32()),
             last_used: u64::from(n.last_used()),
         })
         .collect()
