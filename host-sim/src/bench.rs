@@ -26,7 +26,7 @@ use serde_json::json;
 
 use crate::agents::{next_of, valid};
 use crate::cli::CliError;
-use crate::reference::{RefNext, RefNode, RefParams, RefTdAgent, RefTdRule};
+use crate::reference::{RefNext, RefParams, RefTdAgent, RefTdRule};
 use crate::report::write_atomic;
 
 /// Steps between fresh copies of the grown agent.
@@ -184,18 +184,7 @@ fn reference_copy(agent: &Core) -> RefTdAgent {
     params.capacity = MAX_NODES;
     let mut r = RefTdAgent::new(params, 18, 5);
     r.set_epsilon(f64::from(agent.epsilon()));
-    *r.network_mut().nodes_mut() = agent
-        .network()
-        .categories()
-        .iter()
-        .map(|n| RefNode {
-            state: n.state_template().iter().map(|&v| f64::from(v)).collect(),
-            action: n.action_template().iter().map(|&v| f64::from(v)).collect(),
-            reward: n.reward_template().iter().map(|&v| f64::from(v)).collect(),
-            confidence: f64::from(n.confidence()),
-            last_used: u64::from(n.last_used()),
-        })
-        .collect();
+    *r.network_mut().nodes_mut() = crate::compare::widen_nodes(agent.network().categories());
     r
 }
 

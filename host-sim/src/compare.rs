@@ -71,7 +71,7 @@ use std::path::PathBuf;
 
 use falcon_core::{
     CapacityPolicy, Category, Exploration, Feedback, InputPolicy, LearnOutcome, Next, Params,
-    Pattern, QReadout, RFalcon, SarsaMode, TdFalcon, TdRule, Winner,
+    Pattern, QReadout, RFalcon, SarsaMode, Scalar, TdFalcon, TdRule, Winner,
 };
 use minefield::{
     ACTIONS, Config as FieldConfig, Minefield, Observation, Outcome, RewardScheme, STATE_DIM, Step,
@@ -1410,14 +1410,18 @@ fn node_diffs(core: &[CoreNode], reference: &[RefNode]) -> (f64, f64) {
     (w, c)
 }
 
-/// The core's nodes as reference nodes.
-fn widen_nodes(core: &[CoreNode]) -> Vec<RefNode> {
+/// The core's nodes as reference nodes, widened exactly to `f64` (both scalars are exact in
+/// `f64`): how the reference adopts the core's network.
+pub fn widen_nodes<T: Scalar, const S: usize, const A: usize>(
+    core: &[Category<T, S, A>],
+) -> Vec<RefNode> {
+    let widen = |v: &[T]| v.iter().map(|&x| f64::from(x.to_f32())).collect();
     core.iter()
         .map(|n| RefNode {
             state: widen(n.state_template()),
             action: widen(n.action_template()),
             reward: widen(n.reward_template()),
-            confidence: f64::from(n.confidence()),
+            confidence: f64::from(n.confidence().to_f32()),
             last_used: u64::from(n.last_used()),
         })
         .collect()

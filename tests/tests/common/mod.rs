@@ -106,21 +106,7 @@ pub fn widen_scalars<T: Scalar>(v: &[T]) -> Vec<f64> {
     v.iter().map(|&x| f64::from(x.to_f32())).collect()
 }
 
-/// The core's nodes as reference nodes.
-pub fn widen_nodes<T: Scalar, const S: usize, const A: usize>(
-    nodes: &[Category<T, S, A>],
-) -> Vec<RefNode> {
-    nodes
-        .iter()
-        .map(|n| RefNode {
-            state: widen_scalars(n.state_template()),
-            action: widen_scalars(n.action_template()),
-            reward: widen_scalars(n.reward_template()),
-            confidence: f64::from(n.confidence().to_f32()),
-            last_used: u64::from(n.last_used()),
-        })
-        .collect()
-}
+pub use compare::widen_nodes;
 
 /// The reference adopts the core's nodes (after a documented near-tie).
 pub fn adopt<const S: usize, const A: usize, const C: usize>(
