@@ -6,7 +6,7 @@
 //! learner of the right type.
 
 use falcon_core::{
-    ActionSet, Config, LearnOutcome, Next, Params, RFalcon, Scalar, TdFalcon, TdRule,
+    ActionSet, Config, Falcon, LearnOutcome, Next, Params, RFalcon, Scalar, TdFalcon, TdRule,
 };
 use fixed::types::I16F16;
 use minefield::{ACTIONS, Observation, Outcome, STATE_DIM, Step};
@@ -225,21 +225,11 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Td<S, CAP> {
     }
 
     fn stats(&self) -> LearnerStats {
-        let net = self.0.network();
-        LearnerStats {
-            nodes: net.len(),
-            evictions: net.stats().evictions,
-            drops: net.stats().drops,
-            clamps: self.0.stats().clamps,
-            merges: self.1,
-        }
+        network_stats(self.0.network(), self.0.stats().clamps, self.1)
     }
 
     fn snapshot(&self) -> Result<Option<Vec<u8>>, falcon_core::SnapshotError> {
-        let mut buf = vec![0; self.0.snapshot_len()];
-        let n = self.0.save(&mut buf)?.len();
-        buf.truncate(n);
-        Ok(Some(buf))
+        snapshot_bytes(self.0.snapshot_len(), |buf| Ok(self.0.save(buf)?.len()))
     }
 }
 
@@ -272,20 +262,36 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Reactive<S, CAP> {
     fn end_trial(&mut self) {}
 
     fn stats(&self) -> LearnerStats {
-        let net = self.0.network();
-        LearnerStats {
-            nodes: net.len(),
-            evictions: net.stats().evictions,
-            drops: net.stats().drops,
-            clamps: 0,
-            merges: self.1,
-        }
+        network_stats(self.0.network(), 0, self.1)
     }
 
     fn snapshot(&self) -> Result<Option<Vec<u8>>, falcon_core::SnapshotError> {
-        let mut buf = vec![0; self.0.snapshot_len()];
-        let n = self.0.save(&mut buf)?.len();
-        buf.truncate(n);
-        Ok(Some(buf))
+        snapshot_bytes(self.0.snapshot_len(), |buf| Ok(self.0.save(buf)?.len()))
     }
+}
+
+/// The counters of a FALCON agent's network, with its clamp events and merges.
+fn network_stats<S: Scalar, const CAP: usize>(
+    net: &Falcon<S, STATE_DIM, ACTIONS, CAP>,
+    clamps: u32,
+    merges: u32,
+) -> LearnerStats {
+    LearnerStats {
+        nodes: net.len(),
+        evictions: net.stats().evictions,
+        drops: net.stats().drops,
+        clamps,
+        merges,
+    }
+}
+
+/// A snapshot of at most `len` bytes, written by `save` (which returns the bytes written).
+fn snapshot_bytes(
+    len: usize,
+    save: impl FnOnce(&mut [u8]) -> Result<usize, falcon_core::SnapshotError>,
+) -> Result<Option<Vec<u8>>, falcon_core::SnapshotError> {
+    let mut buf = vec![0; len];
+    let n = save(&mut buf)?;
+    buf.truncate(n);
+    Ok(Some(buf))
 }

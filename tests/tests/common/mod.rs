@@ -141,6 +141,26 @@ pub fn node_diffs<const S: usize, const A: usize>(
     out
 }
 
+/// Equal node counts; templates and confidences of index-aligned nodes within the tolerance
+/// table (templates exact with fast learning, β = 1). Returns the largest differences, as
+/// [`node_diffs`].
+pub fn check_nodes<const S: usize, const A: usize>(
+    core: &[Category<f32, S, A>],
+    reference: &RefNetwork,
+) -> (f64, f64, f64) {
+    assert_eq!(core.len(), reference.len(), "node counts differ");
+    let (t, r, c) = node_diffs(core, reference.nodes());
+    let template_tol = if reference.params().beta.iter().all(|&b| b == 1.0) {
+        TEMPLATE_TOL
+    } else {
+        Q_TOL
+    };
+    assert!(t <= template_tol, "state/action templates differ by {t:e}");
+    assert!(r <= Q_TOL, "reward templates differ by {r:e}");
+    assert!(c <= CONFIDENCE_TOL, "confidences differ by {c:e}");
+    (t, r, c)
+}
+
 /// The gap between the two largest values (infinite with fewer than two).
 pub fn top_two_margin(values: &[f64]) -> f64 {
     let mut v = values.to_vec();
@@ -280,16 +300,7 @@ impl<const S: usize, const A: usize, const C: usize> NetPair<S, A, C> {
 
     /// Node counts equal; templates and confidences within tolerance.
     pub fn check_nodes(&mut self) {
-        assert_eq!(self.core.len(), self.reference.len(), "node counts differ");
-        let (t, r, c) = node_diffs(self.core.categories(), self.reference.nodes());
-        let template_tol = if self.reference.params().beta.iter().all(|&b| b == 1.0) {
-            TEMPLATE_TOL
-        } else {
-            Q_TOL
-        };
-        assert!(t <= template_tol, "state/action templates differ by {t:e}");
-        assert!(r <= Q_TOL, "reward templates differ by {r:e}");
-        assert!(c <= CONFIDENCE_TOL, "confidences differ by {c:e}");
+        let (t, r, c) = check_nodes(self.core.categories(), &self.reference);
         let tally = &mut self.tally;
         tally.max_template_diff = tally.max_template_diff.max(t);
         tally.max_reward_diff = tally.max_reward_diff.max(r);
@@ -541,20 +552,7 @@ impl<const S: usize, const A: usize, const C: usize> TdPair<S, A, C> {
         let net = self.core.network();
         assert!(net.len() <= C);
         assert!(net.categories().iter().all(Category::is_well_formed));
-        assert_eq!(
-            net.len(),
-            self.reference.network().len(),
-            "node counts differ"
-        );
-        let (t, rw, conf) = node_diffs(net.categories(), self.reference.network().nodes());
-        let template_tol = if self.reference.params().beta.iter().all(|&b| b == 1.0) {
-            TEMPLATE_TOL
-        } else {
-            Q_TOL
-        };
-        assert!(t <= template_tol, "templates differ by {t:e}");
-        assert!(rw <= Q_TOL, "reward templates differ by {rw:e}");
-        assert!(conf <= CONFIDENCE_TOL, "confidences differ by {conf:e}");
+        check_nodes(net.categories(), self.reference.network());
         self.tie = false;
         c
     }
