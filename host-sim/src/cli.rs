@@ -129,6 +129,17 @@ pub struct ProtocolArgs {
     /// Maximum committed nodes, one of 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192.
     #[arg(long, default_value_t = DEFAULT_CAPACITY)]
     pub capacity: usize,
+    /// The field.
+    #[command(flatten)]
+    pub field: FieldArgs,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The minefield's geometry (spec §7), shared by the commands that play it.
+#[derive(Debug, Clone, Args)]
+pub struct FieldArgs {
     /// Side of the square field.
     #[arg(long, default_value_t = 16)]
     pub size: u8,
@@ -138,9 +149,31 @@ pub struct ProtocolArgs {
     /// Moves before a timeout.
     #[arg(long, default_value_t = 30)]
     pub max_steps: u16,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+}
+
+impl Default for FieldArgs {
+    /// The paper's field: 16 x 16, 10 mines, 30 moves.
+    fn default() -> Self {
+        Self {
+            size: 16,
+            mines: 10,
+            max_steps: 30,
+        }
+    }
+}
+
+impl FieldArgs {
+    /// The task with reward scheme `reward`, validated.
+    pub fn config(&self, reward: minefield::RewardScheme) -> Result<FieldConfig, CliError> {
+        let field = FieldConfig {
+            size: self.size,
+            mines: self.mines,
+            max_steps: self.max_steps,
+            reward,
+        };
+        field.validate()?;
+        Ok(field)
+    }
 }
 
 /// Options of the spec's open ambiguities (§11), to measure them. The default is the presets'
@@ -295,13 +328,7 @@ pub fn experiment(
             protocol.capacity
         )));
     }
-    let field = FieldConfig {
-        size: protocol.size,
-        mines: protocol.mines,
-        max_steps: protocol.max_steps,
-        reward: reward.scheme(),
-    };
-    field.validate()?;
+    let field = protocol.field.config(reward.scheme())?;
     if protocol.trials == 0 || protocol.runs == 0 || protocol.block == 0 {
         return Err(CliError("trials, runs and block must be at least 1".into()));
     }
@@ -472,9 +499,7 @@ fn headline() -> Result<(), CliError> {
             block: 200,
             capacity: DEFAULT_CAPACITY,
             scalar: ScalarKind::F32,
-            size: 16,
-            mines: 10,
-            max_steps: 30,
+            field: FieldArgs::default(),
             quiet: false,
         },
         options: OptionArgs::default(),

@@ -31,7 +31,7 @@ use serde_json::json;
 
 use crate::agents::CAPACITIES;
 use crate::agents::valid;
-use crate::cli::CliError;
+use crate::cli::{CliError, FieldArgs};
 use crate::report;
 
 /// The largest file `load_agent` reads: a snapshot of the largest capacity of the menu.
@@ -57,15 +57,9 @@ pub struct EvalArgs {
     /// Seed of the trials' minefields and of the agent's tie-breaking.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Side of the square field.
-    #[arg(long, default_value_t = 16)]
-    pub size: u8,
-    /// Mines per trial.
-    #[arg(long, default_value_t = 10)]
-    pub mines: u16,
-    /// Moves before a timeout.
-    #[arg(long, default_value_t = 30)]
-    pub max_steps: u16,
+    /// The field.
+    #[command(flatten)]
+    pub field: FieldArgs,
     /// Print the result as one JSON object (keys `success`, `hit_mine`, `timeout`, ...).
     #[arg(long)]
     pub json: bool,
@@ -368,13 +362,7 @@ pub fn eval(args: &EvalArgs) -> Result<(), CliError> {
     if args.trials == 0 {
         return Err(CliError("trials must be at least 1".into()));
     }
-    let field = FieldConfig {
-        size: args.size,
-        mines: args.mines,
-        max_steps: args.max_steps,
-        reward: RewardScheme::Delayed,
-    };
-    field.validate()?;
+    let field = args.field.config(RewardScheme::Delayed)?;
     let bytes = read_file(&args.load)?;
     let (info, result) = with_large_stack(|| -> Result<_, CliError> {
         let (info, mut agent) = load_agent(&bytes).map_err(|e| at(&args.load, e))?;

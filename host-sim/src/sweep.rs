@@ -242,9 +242,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), CliError> {
                 block: args.block,
                 scalar,
                 capacity,
-                size: 16,
-                mines: 10,
-                max_steps: 30,
+                field: cli::FieldArgs::default(),
                 quiet: args.quiet,
             };
             let exp = cli::experiment(args.agent, args.reward, &protocol, &args.options)?;

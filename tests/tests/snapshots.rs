@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use falcon_core::SnapshotError;
 use falcon_core::snapshot;
 use host_sim::agents::{AgentKind, ScalarKind};
-use host_sim::cli::{self, OptionArgs, ProtocolArgs, Reward};
+use host_sim::cli::{self, FieldArgs, OptionArgs, ProtocolArgs, Reward};
 use host_sim::persist;
 use minefield::{Config as FieldConfig, RewardScheme};
 use proptest::prelude::*;
@@ -20,9 +20,7 @@ fn protocol(scalar: ScalarKind, capacity: usize, trials: u32) -> ProtocolArgs {
         block: 100,
         scalar,
         capacity,
-        size: 16,
-        mines: 10,
-        max_steps: 30,
+        field: FieldArgs::default(),
         quiet: true,
     }
 }
