@@ -98,7 +98,7 @@
 use crate::category::Category;
 use crate::field::{ActionSet, Pattern};
 use crate::params::{CapacityPolicy, Config};
-use crate::scalar::Scalar;
+use crate::scalar::{BinaryTail, Scalar};
 
 /// The winner of a code competition.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -560,15 +560,14 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let gamma = &self.contribution;
         let mut query = ValueQuery::new(self.uncommitted_query_score(state, gamma));
         let slots = overlaps.iter_mut().zip(terms.iter_mut());
-        let unit = in_unit_range(state);
+        let tail = in_unit_range(state).then(|| BinaryTail::of(state));
         // The common case (γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
         // order, so a strictly larger value replaces a slot's node.
         let plain = gamma[1] > S::ZERO && gamma[2] == S::ZERO;
         for (j, ((o, t), node)) in slots.zip(self.nodes.iter()).enumerate() {
-            *o = if unit {
-                S::unit_overlap(state, &node.state)
-            } else {
-                S::overlap(state, &node.state)
+            *o = match tail {
+                Some(tail) => S::unit_overlap_tail(state, &node.state, tail),
+                None => S::overlap(state, &node.state),
             };
             let base = state_term(gamma[0], *o, node);
             *t = base;
@@ -1512,7 +1511,7 @@ fn keep_first_max<S: Scalar>(slot: &mut Option<(S, usize)>, t: S, j: usize) {
 }
 
 /// Whether every value of `x` lies in `[0, 1]`, as the templates' do: then
-/// [`Scalar::unit_overlap`] applies (inputs that came through [`crate::field`] always do).
+/// [`Scalar::unit_overlap_tail`] applies (inputs that came through [`crate::field`] always do).
 fn in_unit_range<S: Scalar>(x: &[S]) -> bool {
     x.len() < 32768 && x.iter().all(|&v| v >= S::ZERO && v <= S::ONE)
 }

@@ -149,17 +149,63 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
         Self::lane_sum(n, |i| x[i].fuzzy_and(w[i]))
     }
 
-    /// [`Scalar::overlap`] of two vectors whose values all lie in `[0, 1]` (at most 32767 of
-    /// them), the same value.
+    /// The running sum of a [`Scalar::unit_lanes`] overlap: the four lanes of
+    /// [`Scalar::lanes`] for `f32`, one exact integer for `I16F16`.
+    type UnitSum: Copy;
+
+    /// The partial [`Scalar::overlap`] (see [`Scalar::lanes`]) of two vectors whose values all
+    /// lie in `[0, 1]`, of a length known at compile time (below 32768).
     ///
     /// Such terms sum to less than the range of either type, so a saturating sum of them never
     /// saturates: for `I16F16` the sum is exact integer addition, which does not depend on the
     /// order of the terms, and runs in one accumulator with plain adds (on a Cortex-M0 a
     /// saturating add needs an overflow test and a branch per term). `f32` keeps the four-lane
     /// order, on which its rounding depends.
+    fn unit_lanes<const K: usize>(x: &[Self; K], w: &[Self; K]) -> Self::UnitSum;
+
+    /// Adds the term `v` of index `i` (after every term of a lower index of its lane).
+    fn unit_add(sum: &mut Self::UnitSum, i: usize, v: Self);
+
+    /// The value of a [`Scalar::UnitSum`] (for `f32`, the lanes added as in
+    /// [`Scalar::lane_sum`]).
+    fn unit_total(sum: Self::UnitSum) -> Self;
+
+    /// [`Scalar::overlap`] of an input `x` with values in `[0, 1]` and a template `w` when `x`
+    /// has the *binary tail* `tail` ([`BinaryTail::of`]): the same value, from the leading
+    /// values up to the next multiple of 4 past `tail.dense` and one template value.
+    ///
+    /// Why it is the same: a zero input contributes `0 ∧ w = 0` to its lane, and adding a zero
+    /// leaves a lane unchanged (for `f32` too: a lane starts at +0 and adding ±0 to it is
+    /// exact); an input of 1 contributes `1 ∧ w = w` (templates lie in `[0, 1]`). The one's
+    /// template value, if it lies past the summed prefix, is added to its lane (index mod 4)
+    /// after that lane's other terms, which all have lower indices, as [`Scalar::lane_sum`]
+    /// adds them. The prefix is a whole number of 4-value chunks so that its kernel has a
+    /// length known at compile time (unrolled, its inputs kept in registers). One-hot fields
+    /// (the minefield's bearing: 8 of its 18 state values) then cost one read instead of a
+    /// minimum and an addition per value. Prefixes of up to 16 values have kernels of their
+    /// own; a tail that begins later saves nothing (every value is summed).
     #[inline(always)]
-    fn unit_overlap(x: &[Self], w: &[Self]) -> Self {
-        Self::overlap(x, w)
+    fn unit_overlap_tail<const N: usize>(x: &[Self; N], w: &[Self; N], tail: BinaryTail) -> Self {
+        debug_assert!(tail.dense <= N && x.iter().all(|&v| v >= Self::ZERO && v <= Self::ONE));
+        debug_assert!(
+            x[tail.dense.min(N)..]
+                .iter()
+                .all(|&v| v == Self::ZERO || v == Self::ONE)
+        );
+        let (mut sum, summed) = match tail.dense.div_ceil(4) {
+            0 => (Self::unit_lanes::<0>(&[], &[]), 0),
+            1 => prefix_lanes::<Self, N, 4>(x, w),
+            2 => prefix_lanes::<Self, N, 8>(x, w),
+            3 => prefix_lanes::<Self, N, 12>(x, w),
+            4 => prefix_lanes::<Self, N, 16>(x, w),
+            _ => (Self::unit_lanes(x, w), N),
+        };
+        if let Some(i) = tail.one.filter(|&i| i >= summed)
+            && let Some(&v) = w.get(i)
+        {
+            Self::unit_add(&mut sum, i, v);
+        }
+        Self::unit_total(sum)
     }
 
     /// The sum of `term(0) .. term(n - 1)` in the four-lane order of [`Scalar::overlap`].
@@ -170,6 +216,13 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
     /// 1 and a stored pattern resonates with its own node even at vigilance 1.
     #[inline(always)]
     fn lane_sum(n: usize, term: impl Fn(usize) -> Self) -> Self {
+        Self::lane_total(Self::lanes(n, term))
+    }
+
+    /// The four lanes of [`Scalar::lane_sum`] before they are added: lane k holds the terms
+    /// of the indices i ≡ k (mod 4), added in increasing order.
+    #[inline(always)]
+    fn lanes(n: usize, term: impl Fn(usize) -> Self) -> [Self; 4] {
         let mut l = [Self::ZERO; 4];
         let mut i = 0;
         while i + 4 <= n {
@@ -185,7 +238,66 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
             i += 1;
             k += 1;
         }
+        l
+    }
+
+    /// The total of four lanes, added as (l0 + l1) + (l2 + l3).
+    #[inline(always)]
+    fn lane_total(l: [Self; 4]) -> Self {
         l[0].sat_add(l[1]).sat_add(l[2].sat_add(l[3]))
+    }
+}
+
+/// The [`Scalar::unit_lanes`] of the first `K` values of `x` and `w` and `K`, or of all `N`
+/// if `K > N`.
+#[inline(always)]
+fn prefix_lanes<S: Scalar, const N: usize, const K: usize>(
+    x: &[S; N],
+    w: &[S; N],
+) -> (S::UnitSum, usize) {
+    match (x.first_chunk::<K>(), w.first_chunk::<K>()) {
+        (Some(x), Some(w)) => (S::unit_lanes(x, w), K),
+        _ => (S::unit_lanes(x, w), N),
+    }
+}
+
+/// Where an input's *binary tail* begins: the values of the input from index `dense` on are 0,
+/// except a 1 at `one` (if any). See [`Scalar::unit_overlap_tail`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BinaryTail {
+    /// The number of leading values that are summed term by term.
+    pub dense: usize,
+    /// The index (at least `dense`) of the one 1 of the tail.
+    pub one: Option<usize>,
+}
+
+impl BinaryTail {
+    /// The longest binary tail of `x`: the suffix of zeros with at most one 1 in it.
+    ///
+    /// ```
+    /// use falcon_core::scalar::BinaryTail;
+    /// let x = [0.3_f32, 0.7, 0.0, 1.0, 0.0];
+    /// assert_eq!(BinaryTail::of(&x), BinaryTail { dense: 2, one: Some(3) });
+    /// assert_eq!(BinaryTail::of(&[1.0_f32, 1.0]), BinaryTail { dense: 1, one: Some(1) });
+    /// ```
+    pub fn of<S: Scalar>(x: &[S]) -> Self {
+        let mut tail = Self {
+            dense: x.len(),
+            one: None,
+        };
+        while let Some(i) = tail.dense.checked_sub(1) {
+            if x[i] == S::ZERO {
+                tail.dense = i;
+            } else if x[i] == S::ONE && tail.one.is_none() {
+                tail = Self {
+                    dense: i,
+                    one: Some(i),
+                };
+            } else {
+                break;
+            }
+        }
+        tail
     }
 }
 
@@ -193,6 +305,7 @@ impl Scalar for f32 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const NAME: &'static str = "f32";
+    type UnitSum = [f32; 4];
 
     #[inline]
     fn from_f32(value: f32) -> Self {
@@ -237,17 +350,29 @@ impl Scalar for f32 {
     fn exp(self) -> Self {
         libm::expf(self)
     }
-    /// The four-lane sum of [`Scalar::overlap`], with each minimum taken as `x < w ? x : w`
-    /// instead of `w < x ? w : x`. The two differ only in the sign of a zero (x = −0, w = +0),
-    /// and a lane sum, which starts at +0, is the same either way. The form lets the compiler
-    /// overwrite the freshly loaded weight instead of copying the input first (one instruction
-    /// less per weight on a Cortex-M4F, which has no `vmin`).
+    /// The lanes of [`Scalar::overlap`], with each minimum taken as `x < w ? x : w` instead of
+    /// `w < x ? w : x`. The two differ only in the sign of a zero (x = −0, w = +0), and a lane,
+    /// which starts at +0, is the same either way. The form lets the compiler overwrite the
+    /// freshly loaded weight instead of copying the input first (one instruction less per
+    /// weight on a Cortex-M4F, which has no `vmin`).
     #[inline(always)]
-    fn unit_overlap(x: &[Self], w: &[Self]) -> Self {
-        debug_assert_eq!(x.len(), w.len());
-        let n = x.len().min(w.len());
-        let (x, w) = (&x[..n], &w[..n]);
-        Self::lane_sum(n, |i| if x[i] < w[i] { x[i] } else { w[i] })
+    fn unit_lanes<const K: usize>(x: &[Self; K], w: &[Self; K]) -> [Self; 4] {
+        Self::lanes(K, |i| if x[i] < w[i] { x[i] } else { w[i] })
+    }
+    /// A `match` on the lane rather than an index: with constant indices the lanes stay in
+    /// registers (an indexed lane made the compiler store all four to the stack).
+    #[inline(always)]
+    fn unit_add(sum: &mut [Self; 4], i: usize, v: Self) {
+        match i % 4 {
+            0 => sum[0] += v,
+            1 => sum[1] += v,
+            2 => sum[2] += v,
+            _ => sum[3] += v,
+        }
+    }
+    #[inline(always)]
+    fn unit_total(sum: [Self; 4]) -> Self {
+        Self::lane_total(sum)
     }
 }
 
@@ -371,12 +496,31 @@ mod fixed_point {
         }
     }
 
+    /// The exact sum of `x_i ∧ w_i` for values in `[0, 1]` (raw: at most 2^16 each, fewer
+    /// than 2^15 of them, so no overflow), as raw bits.
+    ///
+    /// Out of line: as a function of its own the kernel addresses the template from one base
+    /// register and has every register to itself (inlined into the state pass, it spilled on
+    /// a Cortex-M0: 433 against 408 instructions per node and step).
+    #[inline(never)]
+    fn unit_sum<const K: usize>(x: &[I16F16; K], w: &[I16F16; K]) -> i32 {
+        debug_assert!(K < 32768);
+        let mut sum = 0i32;
+        for (a, b) in x.iter().zip(w) {
+            debug_assert!(*a >= I16F16::ZERO && *a <= I16F16::ONE);
+            debug_assert!(*b >= I16F16::ZERO && *b <= I16F16::ONE);
+            sum = sum.wrapping_add(a.to_bits().min(b.to_bits()));
+        }
+        sum
+    }
+
     macro_rules! fixed_scalar {
         ($t:ty, $name:literal) => {
             impl Scalar for $t {
                 const ZERO: Self = <$t>::ZERO;
                 const ONE: Self = <$t>::ONE;
                 const NAME: &'static str = $name;
+                type UnitSum = i32;
 
                 /// Rounds to nearest, ties to even, as `saturating_from_num`, computed on the
                 /// bits with integer operations (no soft-float call on a core without an FPU).
@@ -431,19 +575,17 @@ mod fixed_point {
                 fn exp(self) -> Self {
                     Self::from_f32(libm::expf(self.to_f32()))
                 }
-                /// Out of line: as a function of its own the kernel addresses the template
-                /// from one base register and has every register to itself (inlined into the
-                /// state pass, it spilled on a Cortex-M0: 433 against 408 instructions per node
-                /// and step).
-                #[inline(never)]
-                fn unit_overlap(x: &[Self], w: &[Self]) -> Self {
-                    debug_assert!(x.len() < 32768 && x.len() == w.len());
-                    let mut sum = 0i32;
-                    for (a, b) in x.iter().zip(w) {
-                        debug_assert!(*a >= <$t>::ZERO && *a <= <$t>::ONE);
-                        debug_assert!(*b >= <$t>::ZERO && *b <= <$t>::ONE);
-                        sum = sum.wrapping_add(a.to_bits().min(b.to_bits()));
-                    }
+                /// The raw sum, from [`unit_sum`].
+                #[inline]
+                fn unit_lanes<const K: usize>(x: &[Self; K], w: &[Self; K]) -> i32 {
+                    if K == 0 { 0 } else { unit_sum(x, w) }
+                }
+                #[inline]
+                fn unit_add(sum: &mut i32, _: usize, v: Self) {
+                    *sum = sum.wrapping_add(v.to_bits());
+                }
+                #[inline]
+                fn unit_total(sum: i32) -> Self {
                     <$t>::from_bits(sum)
                 }
             }
@@ -575,7 +717,70 @@ mod fixed_point {
 
 #[cfg(test)]
 mod tests {
-    use super::Scalar;
+    use super::{BinaryTail, Scalar};
+    use rand_core::{Rng, SeedableRng};
+
+    /// Checks [`Scalar::unit_overlap_tail`] against [`Scalar::overlap`] on random inputs of
+    /// length `N` in `[0, 1]` with binary tails of every shape (zeros of both signs, ones, and
+    /// fractions before them) and random templates; returns the cases with a one in the tail.
+    fn check_tails<const N: usize>(rng: &mut rand_pcg::Pcg32) -> usize {
+        let unit = |rng: &mut rand_pcg::Pcg32| (rng.next_u32() >> 8) as f32 / 16_777_216.0;
+        let mut with_one = 0;
+        for _ in 0..500 {
+            let dense = (rng.next_u32() as usize) % (N + 1);
+            let (mut x, mut w) = ([0.0f32; N], [0.0f32; N]);
+            for (i, (xi, wi)) in x.iter_mut().zip(w.iter_mut()).enumerate() {
+                *xi = match (i < dense, rng.next_u32() % 4) {
+                    (_, 0) => 1.0,
+                    (true, _) => unit(rng),
+                    (false, 1) => -0.0,
+                    (false, _) => 0.0,
+                };
+                *wi = match rng.next_u32() % 6 {
+                    0 => 0.0,
+                    1 => 1.0,
+                    _ => unit(rng),
+                };
+            }
+            let tail = BinaryTail::of(&x);
+            assert!(x[tail.dense..].iter().all(|&v| v == 0.0 || v == 1.0));
+            assert!(x[tail.dense..].iter().filter(|&&v| v == 1.0).count() <= 1);
+            with_one += usize::from(tail.one.is_some());
+            let dense = f32::overlap(&x, &w);
+            assert_eq!(
+                f32::unit_overlap_tail(&x, &w, tail).to_bits(),
+                dense.to_bits()
+            );
+            #[cfg(feature = "fixed")]
+            {
+                use fixed::types::I16F16;
+                let (fx, fw) = (x.map(I16F16::from_f32), w.map(I16F16::from_f32));
+                let tail = BinaryTail::of(&fx);
+                let dense = I16F16::overlap(&fx, &fw);
+                assert_eq!(I16F16::unit_overlap_tail(&fx, &fw, tail), dense);
+            }
+        }
+        with_one
+    }
+
+    #[test]
+    fn binary_tail_overlap_is_the_dense_overlap_bit_for_bit() {
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(7);
+        let r = &mut rng;
+        let with_one = check_tails::<0>(r)
+            + check_tails::<1>(r)
+            + check_tails::<3>(r)
+            + check_tails::<4>(r)
+            + check_tails::<5>(r)
+            + check_tails::<8>(r)
+            + check_tails::<11>(r)
+            + check_tails::<16>(r)
+            + check_tails::<17>(r)
+            + check_tails::<18>(r)
+            + check_tails::<25>(r)
+            + check_tails::<40>(r);
+        assert!(with_one > 3000, "{with_one} cases with a one in the tail");
+    }
 
     #[test]
     fn overlap_and_norm_of_complement_coded_vectors() {
