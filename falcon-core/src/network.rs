@@ -50,7 +50,10 @@
 //! capacity event read no state template and multiply nothing per node. Each node caches,
 //! besides its inverse choice denominators, the action term γ_2·w_c/(α_2 + |w_2|) of its own
 //! one-hot action (recomputed when it learns; only the channels whose template changed are
-//! divided again). Every shortcut gives the same values, bit for bit, as the definitions.
+//! divided again). The pass reads only the values of a state up to its *binary tail*, a
+//! suffix of zeros with at most one 1, as a one-hot field makes ([`Scalar::unit_overlap_tail`]:
+//! the minefield's 8 bearing values cost one template read). Every shortcut gives the same
+//! values, bit for bit, as the definitions.
 //!
 //! # Capacity (spec §8)
 //!

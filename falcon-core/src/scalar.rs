@@ -575,7 +575,7 @@ mod fixed_point {
                 fn exp(self) -> Self {
                     Self::from_f32(libm::expf(self.to_f32()))
                 }
-                /// The raw sum, from [`unit_sum`].
+                /// The exact raw sum, in one accumulator (an out-of-line kernel per length).
                 #[inline]
                 fn unit_lanes<const K: usize>(x: &[Self; K], w: &[Self; K]) -> i32 {
                     if K == 0 { 0 } else { unit_sum(x, w) }
