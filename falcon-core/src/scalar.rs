@@ -172,7 +172,7 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
 
     /// [`Scalar::overlap`] of an input `x` with values in `[0, 1]` and a template `w` when `x`
     /// has the *binary tail* `tail` ([`BinaryTail::of`]): the same value, from the leading
-    /// values up to the next multiple of 4 past `tail.dense` and one template value.
+    /// values up to the next multiple of 4 past `tail.dense` (at least 4) and one template value.
     ///
     /// Why it is the same: a zero input contributes `0 ∧ w = 0` to its lane, and adding a zero
     /// leaves a lane unchanged (for `f32` too: a lane starts at +0 and adding ±0 to it is
@@ -193,8 +193,7 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
                 .all(|&v| v == Self::ZERO || v == Self::ONE)
         );
         let (mut sum, summed) = match tail.dense.div_ceil(4) {
-            0 => (Self::unit_lanes::<0>(&[], &[]), 0),
-            1 => prefix_lanes::<Self, N, 4>(x, w),
+            0 | 1 => prefix_lanes::<Self, N, 4>(x, w),
             2 => prefix_lanes::<Self, N, 8>(x, w),
             3 => prefix_lanes::<Self, N, 12>(x, w),
             4 => prefix_lanes::<Self, N, 16>(x, w),
@@ -578,7 +577,7 @@ mod fixed_point {
                 /// The exact raw sum, in one accumulator (an out-of-line kernel per length).
                 #[inline]
                 fn unit_lanes<const K: usize>(x: &[Self; K], w: &[Self; K]) -> i32 {
-                    if K == 0 { 0 } else { unit_sum(x, w) }
+                    unit_sum(x, w)
                 }
                 #[inline]
                 fn unit_add(sum: &mut i32, _: usize, v: Self) {
@@ -718,13 +717,13 @@ mod fixed_point {
 #[cfg(test)]
 mod tests {
     use super::{BinaryTail, Scalar};
+    use crate::policy::uniform01;
     use rand_core::{Rng, SeedableRng};
 
     /// Checks [`Scalar::unit_overlap_tail`] against [`Scalar::overlap`] on random inputs of
     /// length `N` in `[0, 1]` with binary tails of every shape (zeros of both signs, ones, and
     /// fractions before them) and random templates; returns the cases with a one in the tail.
     fn check_tails<const N: usize>(rng: &mut rand_pcg::Pcg32) -> usize {
-        let unit = |rng: &mut rand_pcg::Pcg32| (rng.next_u32() >> 8) as f32 / 16_777_216.0;
         let mut with_one = 0;
         for _ in 0..500 {
             let dense = (rng.next_u32() as usize) % (N + 1);
@@ -732,14 +731,14 @@ mod tests {
             for (i, (xi, wi)) in x.iter_mut().zip(w.iter_mut()).enumerate() {
                 *xi = match (i < dense, rng.next_u32() % 4) {
                     (_, 0) => 1.0,
-                    (true, _) => unit(rng),
+                    (true, _) => uniform01(rng),
                     (false, 1) => -0.0,
                     (false, _) => 0.0,
                 };
                 *wi = match rng.next_u32() % 6 {
                     0 => 0.0,
                     1 => 1.0,
-                    _ => unit(rng),
+                    _ => uniform01(rng),
                 };
             }
             let tail = BinaryTail::of(&x);
