@@ -109,6 +109,13 @@ pub(crate) fn load<S: Scalar, const N: usize>(
         });
     }
     let mut out = [S::ZERO; N];
+    // The common case first: every value in [+0, 1] (one integer comparison each).
+    if values.iter().all(|v| v.to_bits() <= 1.0f32.to_bits()) {
+        for (slot, &v) in out.iter_mut().zip(values) {
+            *slot = S::from_f32(v);
+        }
+        return Ok(out);
+    }
     for (index, (slot, &v)) in out.iter_mut().zip(values).enumerate() {
         *slot = S::from_f32(check_value(v, channel, index, policy)?);
     }

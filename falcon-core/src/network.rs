@@ -101,7 +101,7 @@
 use crate::category::Category;
 use crate::field::{ActionSet, Pattern};
 use crate::params::{CapacityPolicy, Config};
-use crate::scalar::{BinaryTail, Scalar};
+use crate::scalar::{BinaryTail, OverlapPass, Scalar, with_tail_kernel};
 
 /// The winner of a code competition.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -560,35 +560,16 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         overlaps: &mut [S],
         terms: &mut [S],
     ) -> ValueQuery<S, ACTION> {
-        let gamma = &self.contribution;
-        let mut query = ValueQuery::new(self.uncommitted_query_score(state, gamma));
-        let slots = overlaps.iter_mut().zip(terms.iter_mut());
+        let query = ValueQuery::new(self.uncommitted_query_score(state, &self.contribution));
         let tail = in_unit_range(state).then(|| BinaryTail::of(state));
-        // The common case (γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
-        // order, so a strictly larger value replaces a slot's node.
-        let plain = gamma[1] > S::ZERO && gamma[2] == S::ZERO;
-        for (j, ((o, t), node)) in slots.zip(self.nodes.iter()).enumerate() {
-            *o = match tail {
-                Some(tail) => S::unit_overlap_tail(state, &node.state, tail),
-                None => S::overlap(state, &node.state),
-            };
-            let base = state_term(gamma[0], *o, node);
-            *t = base;
-            let c = usize::from(node.one_hot);
-            match (query.own.get_mut(c), query.class_best.get_mut(c)) {
-                (Some(own), Some(class)) if plain => {
-                    let t = base.sat_add(node.action_term);
-                    if t > own.0 {
-                        *own = (t, j as u16);
-                    }
-                    if base > class.0 {
-                        *class = (base, j as u16);
-                    }
-                }
-                _ => query.add(j, base, node, gamma, true),
-            }
-        }
-        query
+        let pass = QueryPass {
+            net: self,
+            state,
+            overlaps,
+            terms,
+            query,
+        };
+        with_tail_kernel(tail, state, pass)
     }
 
     /// Brings `query` (for the state whose current terms are `terms`) up to date after the
@@ -1367,26 +1348,37 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
     }
 
     /// The winner and its choice value for every action in `valid` (`None` for the others).
+    ///
+    /// For action a the candidates are its own slot, its general slot and the class slots of
+    /// the other classes. The slots hold distinct nodes and the order (value, then lower
+    /// index) is total, so the best of them does not depend on the order they are compared
+    /// in: the best class slot other than a's is the best class slot overall, or the second
+    /// best if the best is a's.
     pub(crate) fn finish(&self, valid: ActionSet) -> [Option<Choice<S>>; ACTION] {
-        let better = |x: (S, u16), y: (S, u16)| {
-            if y.1 != EMPTY_SLOT && (x.1 == EMPTY_SLOT || y.0 > x.0 || (y.0 == x.0 && y.1 < x.1)) {
-                y
-            } else {
-                x
-            }
+        // Whether slot y beats slot x: a node beats an empty slot, a larger value beats a
+        // smaller one, and the lower index breaks a tie.
+        let beats = |y: (S, u16), x: (S, u16)| {
+            y.1 != EMPTY_SLOT && (x.1 == EMPTY_SLOT || y.0 > x.0 || (y.0 == x.0 && y.1 < x.1))
         };
+        let better = |x, y| if beats(y, x) { y } else { x };
+        let empty = (usize::MAX, (S::ZERO, EMPTY_SLOT));
+        let (mut first, mut second) = (empty, empty);
+        for (c, &slot) in self.class_best.iter().enumerate() {
+            if beats(slot, first.1) {
+                second = first;
+                first = (c, slot);
+            } else if beats(slot, second.1) {
+                second = (c, slot);
+            }
+        }
         let mut out = [None; ACTION];
-        for (a, slot) in out.iter_mut().enumerate() {
+        for (a, out) in out.iter_mut().enumerate() {
             if !valid.contains(a) {
                 continue;
             }
-            let mut best = better(self.own[a], self.general[a]);
-            for (c, &b) in self.class_best.iter().enumerate() {
-                if c != a {
-                    best = better(best, b);
-                }
-            }
-            *slot = Some(if best.1 != EMPTY_SLOT && best.0 >= self.uncommitted {
+            let other = if first.0 == a { second.1 } else { first.1 };
+            let best = better(better(self.own[a], self.general[a]), other);
+            *out = Some(if best.1 != EMPTY_SLOT && best.0 >= self.uncommitted {
                 Choice {
                     winner: Winner::Committed(usize::from(best.1)),
                     value: best.0,
@@ -1399,6 +1391,56 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
             });
         }
         out
+    }
+}
+
+/// The pass of [`Falcon::state_terms_and_query`] over the nodes, for one overlap kernel.
+struct QueryPass<'a, S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> {
+    net: &'a Falcon<S, STATE, ACTION, CAP>,
+    state: &'a [S; STATE],
+    overlaps: &'a mut [S],
+    terms: &'a mut [S],
+    query: ValueQuery<S, ACTION>,
+}
+
+impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> OverlapPass<S, STATE>
+    for QueryPass<'_, S, STATE, ACTION, CAP>
+{
+    type Output = ValueQuery<S, ACTION>;
+
+    #[inline(always)]
+    fn run(self, overlap: impl Fn(&[S; STATE], &[S; STATE]) -> S) -> ValueQuery<S, ACTION> {
+        let Self {
+            net,
+            state,
+            overlaps,
+            terms,
+            mut query,
+        } = self;
+        let gamma = &net.contribution;
+        let slots = overlaps.iter_mut().zip(terms.iter_mut());
+        // The common case (γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
+        // order, so a strictly larger value replaces a slot's node.
+        let plain = gamma[1] > S::ZERO && gamma[2] == S::ZERO;
+        for (j, ((o, t), node)) in slots.zip(net.nodes.iter()).enumerate() {
+            *o = overlap(state, &node.state);
+            let base = state_term(gamma[0], *o, node);
+            *t = base;
+            let c = usize::from(node.one_hot);
+            match (query.own.get_mut(c), query.class_best.get_mut(c)) {
+                (Some(own), Some(class)) if plain => {
+                    let t = base.sat_add(node.action_term);
+                    if t > own.0 {
+                        *own = (t, j as u16);
+                    }
+                    if base > class.0 {
+                        *class = (base, j as u16);
+                    }
+                }
+                _ => query.add(j, base, node, gamma, true),
+            }
+        }
+        query
     }
 }
 

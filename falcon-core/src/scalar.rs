@@ -186,25 +186,16 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
     /// own; a tail that begins later saves nothing (every value is summed).
     #[inline(always)]
     fn unit_overlap_tail<const N: usize>(x: &[Self; N], w: &[Self; N], tail: BinaryTail) -> Self {
-        debug_assert!(tail.dense <= N && x.iter().all(|&v| v >= Self::ZERO && v <= Self::ONE));
-        debug_assert!(
-            x[tail.dense.min(N)..]
-                .iter()
-                .all(|&v| v == Self::ZERO || v == Self::ONE)
-        );
-        let (mut sum, summed) = match tail.dense.div_ceil(4) {
-            0 | 1 => prefix_lanes::<Self, N, 4>(x, w),
-            2 => prefix_lanes::<Self, N, 8>(x, w),
-            3 => prefix_lanes::<Self, N, 12>(x, w),
-            4 => prefix_lanes::<Self, N, 16>(x, w),
-            _ => (Self::unit_lanes(x, w), N),
-        };
-        if let Some(i) = tail.one.filter(|&i| i >= summed)
-            && let Some(&v) = w.get(i)
-        {
-            Self::unit_add(&mut sum, i, v);
+        /// One overlap as an [`OverlapPass`].
+        struct One<'a, S, const N: usize>(&'a [S; N], &'a [S; N]);
+        impl<S: Scalar, const N: usize> OverlapPass<S, N> for One<'_, S, N> {
+            type Output = S;
+            #[inline(always)]
+            fn run(self, overlap: impl Fn(&[S; N], &[S; N]) -> S) -> S {
+                overlap(self.0, self.1)
+            }
         }
-        Self::unit_total(sum)
+        with_tail_kernel(Some(tail), x, One(x, w))
     }
 
     /// The sum of `term(0) .. term(n - 1)` in the four-lane order of [`Scalar::overlap`].
@@ -247,17 +238,64 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
     }
 }
 
-/// The [`Scalar::unit_lanes`] of the first `K` values of `x` and `w` and `K`, or of all `N`
-/// if `K > N`.
+/// A computation over many templates that takes its overlap kernel as an argument: see
+/// [`with_tail_kernel`].
+pub(crate) trait OverlapPass<S: Scalar, const N: usize> {
+    /// What the pass returns.
+    type Output;
+    /// Runs the pass with `overlap(x, w)`, which is [`Scalar::overlap`] of the pass's input
+    /// `x` and any template `w`.
+    fn run(self, overlap: impl Fn(&[S; N], &[S; N]) -> S) -> Self::Output;
+}
+
+/// Runs `pass` with the overlap kernel for the input `x`, whose binary tail is `tail`
+/// ([`Scalar::unit_overlap_tail`]; `None`: the dense [`Scalar::overlap`]).
+///
+/// The kernel is chosen once, so a pass over many templates branches on the tail's shape
+/// once, not once per template, and each kernel's loop is compiled on its own.
 #[inline(always)]
-fn prefix_lanes<S: Scalar, const N: usize, const K: usize>(
+pub(crate) fn with_tail_kernel<S: Scalar, const N: usize, P: OverlapPass<S, N>>(
+    tail: Option<BinaryTail>,
+    x: &[S; N],
+    pass: P,
+) -> P::Output {
+    let Some(tail) = tail else {
+        return pass.run(|x, w| S::overlap(x, w));
+    };
+    debug_assert!(tail.dense <= N && x.iter().all(|&v| v >= S::ZERO && v <= S::ONE));
+    debug_assert!(
+        x[tail.dense.min(N)..]
+            .iter()
+            .all(|&v| v == S::ZERO || v == S::ONE)
+    );
+    let one = tail.one;
+    match tail.dense.div_ceil(4) {
+        0 | 1 => pass.run(|x, w| prefix_overlap::<S, N, 4>(x, w, one)),
+        2 => pass.run(|x, w| prefix_overlap::<S, N, 8>(x, w, one)),
+        3 => pass.run(|x, w| prefix_overlap::<S, N, 12>(x, w, one)),
+        4 => pass.run(|x, w| prefix_overlap::<S, N, 16>(x, w, one)),
+        _ => pass.run(|x, w| S::unit_total(S::unit_lanes(x, w))),
+    }
+}
+
+/// The overlap of `x` and `w` from the [`Scalar::unit_lanes`] of their first `K` values (of
+/// all `N` if `K > N`) and the template value at `one` if it lies past them.
+#[inline(always)]
+fn prefix_overlap<S: Scalar, const N: usize, const K: usize>(
     x: &[S; N],
     w: &[S; N],
-) -> (S::UnitSum, usize) {
-    match (x.first_chunk::<K>(), w.first_chunk::<K>()) {
+    one: Option<usize>,
+) -> S {
+    let (mut sum, summed) = match (x.first_chunk::<K>(), w.first_chunk::<K>()) {
         (Some(x), Some(w)) => (S::unit_lanes(x, w), K),
         _ => (S::unit_lanes(x, w), N),
+    };
+    if let Some(i) = one.filter(|&i| i >= summed)
+        && let Some(&v) = w.get(i)
+    {
+        S::unit_add(&mut sum, i, v);
     }
+    S::unit_total(sum)
 }
 
 /// Where an input's *binary tail* begins: the values of the input from index `dense` on are 0,
@@ -455,6 +493,9 @@ mod fixed_point {
     /// it.
     fn raw_from_f32(value: f32) -> i32 {
         let bits = value.to_bits();
+        if bits <= 1.0f32.to_bits() {
+            return raw_from_unit_bits(bits);
+        }
         let negative = bits >> 31 != 0;
         let exponent = ((bits >> 23) & 0xFF) as i32;
         let fraction = bits & 0x7F_FFFF;
@@ -511,6 +552,28 @@ mod fixed_point {
             sum = sum.wrapping_add(a.to_bits().min(b.to_bits()));
         }
         sum
+    }
+
+    /// [`raw_from_f32`] of the `f32` with the bits `bits` in `[+0, 1]`, every input value's
+    /// range: round(v·2^16), ties to even, in a dozen integer instructions.
+    #[inline]
+    fn raw_from_unit_bits(bits: u32) -> i32 {
+        debug_assert!(bits <= 1.0f32.to_bits());
+        let exponent = bits >> 23;
+        if exponent == 127 {
+            return 1 << 16;
+        }
+        // v = m·2^(exponent − 150), so v·2^16 = m / 2^s. Below 2^-17 (s > 25) it rounds to 0;
+        // subnormals are far below that.
+        let s = 134 - exponent;
+        if s > 25 {
+            return 0;
+        }
+        let m = (bits & 0x7F_FFFF) | 0x80_0000;
+        // Ties to even: add half a unit, less one unless the quotient is odd (m < 2^24, so no
+        // overflow).
+        let odd = (m >> s) & 1;
+        ((m + (1 << (s - 1)) - 1 + odd) >> s) as i32
     }
 
     macro_rules! fixed_scalar {

@@ -552,7 +552,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         rng: &mut R,
     ) -> S {
         self.cache.fill_spare(&self.net, state);
-        let q = match self.cache.query.filter(|_| self.cache.query_is_spare) {
+        let q = match self
+            .cache
+            .query
+            .as_ref()
+            .filter(|_| self.cache.query_is_spare)
+        {
             Some(query) => self.q_of(&query.finish(valid)),
             None => self.predict_q(state, valid, Some(self.cache.spare_terms())),
         };
