@@ -1044,7 +1044,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             (&na.state, &na.action, &na.reward),
             na.one_hot_action(),
             nb,
-            None,
+            || S::overlap(&na.state, &nb.state),
         )
     }
 
@@ -1062,8 +1062,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             if pattern.reward[0] > node.reward[0] {
                 continue;
             }
-            let known = cached(cache, j);
-            if let Some(o) = twin_overlap(&self.params.vigilance, x, class, node, known) {
+            let state_overlap = || {
+                cached(cache, j).unwrap_or_else(|| S::overlap(&pattern.state, &node.state))
+            };
+            if let Some(o) = twin_overlap(&self.params.vigilance, x, class, node, state_overlap) {
                 keep_first_max(&mut best, o, j);
             }
         }
@@ -1105,21 +1107,14 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         None
     }
 
-    /// Searches the twin of node `k` among all the others.
+    /// Searches the twin of node `k` among all the others. Templates lie in `[0, 1]`, so the
+    /// state overlaps take the kernel for node k's binary tail.
     fn search_twin(&mut self, k: usize) {
         let Some(node) = self.nodes.get(k) else {
             return;
         };
-        let x = (&node.state, &node.action, &node.reward);
-        let class = node.one_hot_action();
-        let mut best: Option<(S, usize)> = None;
-        for (m, other) in self.nodes.iter().enumerate() {
-            if m != k
-                && let Some(o) = twin_overlap(&self.params.vigilance, x, class, other, None)
-            {
-                keep_first_max(&mut best, o, m);
-            }
-        }
+        let tail = BinaryTail::of(&node.state);
+        let best = with_tail_kernel(Some(tail), &node.state, TwinSearch { net: self, k });
         self.twins.set(k, best.map(|(o, m)| (m, o)));
     }
 
@@ -1138,7 +1133,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             if m == v {
                 continue;
             }
-            let Some(o) = twin_overlap(&self.params.vigilance, x, class, other, cached(cache, m))
+            let state_overlap =
+                || cached(cache, m).unwrap_or_else(|| S::overlap(x.0, &other.state));
+            let Some(o) = twin_overlap(&self.params.vigilance, x, class, other, state_overlap)
             else {
                 continue;
             };
@@ -1444,6 +1441,36 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> Overl
     }
 }
 
+/// The pass of [`Falcon::search_twin`] for node `k`: the closest node compatible with it and
+/// their overlap, for one overlap kernel.
+struct TwinSearch<'a, S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> {
+    net: &'a Falcon<S, STATE, ACTION, CAP>,
+    k: usize,
+}
+
+impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> OverlapPass<S, STATE>
+    for TwinSearch<'_, S, STATE, ACTION, CAP>
+{
+    type Output = Option<(S, usize)>;
+
+    #[inline(always)]
+    fn run(self, overlap: impl Fn(&[S; STATE], &[S; STATE]) -> S) -> Option<(S, usize)> {
+        let node = self.net.nodes.get(self.k)?;
+        let x = (&node.state, &node.action, &node.reward);
+        let class = node.one_hot_action();
+        let rho = &self.net.params.vigilance;
+        let mut best: Option<(S, usize)> = None;
+        for (m, other) in self.net.nodes.iter().enumerate() {
+            if m != self.k
+                && let Some(o) = twin_overlap(rho, x, class, other, || overlap(x.0, &other.state))
+            {
+                keep_first_max(&mut best, o, m);
+            }
+        }
+        best
+    }
+}
+
 /// The nodes a learning search may still visit (see [`Falcon::learn`]'s search): their choice
 /// values and indices, in no particular order. A stack buffer of 6 bytes per node for `f32` and
 /// `I16F16`.
@@ -1519,15 +1546,15 @@ fn after<S: Scalar>(previous: Option<(S, usize)>, t: S, j: usize) -> bool {
 /// vigilance ρ̄_2 and ρ̄_3.
 ///
 /// `a_class` is the action whose weight is a's only nonzero action weight, if there is one,
-/// and `state_overlap` the state overlap if it is known. When both action templates have a
-/// single nonzero weight their overlap is the smaller of the two weights of a common action,
-/// or 0: the comparison with ρ̄_2 needs no sum.
+/// and `state_overlap` computes the state overlap (called only for a compatible pair). When
+/// both action templates have a single nonzero weight their overlap is the smaller of the two
+/// weights of a common action, or 0: the comparison with ρ̄_2 needs no sum.
 fn twin_overlap<S: Scalar, const STATE: usize, const ACTION: usize>(
     rho: &[S; 3],
     a: (&[S; STATE], &[S; ACTION], &[S; 2]),
     a_class: Option<usize>,
     b: &Category<S, STATE, ACTION>,
-    state_overlap: Option<S>,
+    state_overlap: impl FnOnce() -> S,
 ) -> Option<S> {
     let action = match (a_class, b.one_hot_action()) {
         (Some(c), Some(d)) if c == d => a.1[c].fuzzy_and(b.action[c]),
@@ -1535,7 +1562,7 @@ fn twin_overlap<S: Scalar, const STATE: usize, const ACTION: usize>(
         _ => S::overlap(a.1, &b.action),
     };
     let compatible = action >= rho[1] && S::overlap(a.2, &b.reward) >= rho[2];
-    compatible.then(|| state_overlap.unwrap_or_else(|| S::overlap(a.0, &b.state)))
+    compatible.then(state_overlap)
 }
 
 /// The index of the only nonzero value of `v`, if there is exactly one.
