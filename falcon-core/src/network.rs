@@ -1062,9 +1062,8 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             if pattern.reward[0] > node.reward[0] {
                 continue;
             }
-            let state_overlap = || {
-                cached(cache, j).unwrap_or_else(|| S::overlap(&pattern.state, &node.state))
-            };
+            let state_overlap =
+                || cached(cache, j).unwrap_or_else(|| S::overlap(&pattern.state, &node.state));
             if let Some(o) = twin_overlap(&self.params.vigilance, x, class, node, state_overlap) {
                 keep_first_max(&mut best, o, j);
             }
@@ -1416,12 +1415,16 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> Overl
         } = self;
         let gamma = &net.contribution;
         let slots = overlaps.iter_mut().zip(terms.iter_mut());
-        // The common case (γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
+        // The common case (γ_1, γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
         // order, so a strictly larger value replaces a slot's node.
-        let plain = gamma[1] > S::ZERO && gamma[2] == S::ZERO;
+        let plain = gamma[0] > S::ZERO && gamma[1] > S::ZERO && gamma[2] == S::ZERO;
         for (j, ((o, t), node)) in slots.zip(net.nodes.iter()).enumerate() {
             *o = overlap(state, &node.state);
-            let base = state_term(gamma[0], *o, node);
+            let base = if plain {
+                choice_term(gamma[0], *o, node.inverse_denominator[0])
+            } else {
+                state_term(gamma[0], *o, node)
+            };
             *t = base;
             let c = usize::from(node.one_hot);
             match (query.own.get_mut(c), query.class_best.get_mut(c)) {
