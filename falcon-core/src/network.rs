@@ -551,16 +551,18 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         !self.params.predict_with_vigilance
     }
 
-    /// [`Falcon::state_terms`] and the value query for `state` in one pass over the nodes:
-    /// [`ValueQuery::finish`] gives what [`Falcon::predict_actions`] returns with the
-    /// configured contribution vector (when [`Falcon::caches_queries`]).
+    /// [`Falcon::state_terms`] and the value query for `state` in one pass over the nodes, into
+    /// `query` (in place: it is some 30 words): [`ValueQuery::finish`] gives what
+    /// [`Falcon::predict_actions`] returns with the configured contribution vector (when
+    /// [`Falcon::caches_queries`]).
     pub(crate) fn state_terms_and_query(
         &self,
         state: &[S; STATE],
         overlaps: &mut [S],
         terms: &mut [S],
-    ) -> ValueQuery<S, ACTION> {
-        let query = ValueQuery::new(self.uncommitted_query_score(state, &self.contribution));
+        query: &mut ValueQuery<S, ACTION>,
+    ) {
+        *query = ValueQuery::new(self.uncommitted_query_score(state, &self.contribution));
         let tail = in_unit_range(state).then(|| BinaryTail::of(state));
         let pass = QueryPass {
             net: self,
@@ -1236,7 +1238,7 @@ pub(crate) struct ValueQuery<S, const ACTION: usize> {
 const EMPTY_SLOT: u16 = u16::MAX;
 
 impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
-    fn new(uncommitted: S) -> Self {
+    pub(crate) fn new(uncommitted: S) -> Self {
         let empty = (S::ZERO.sat_sub(S::ONE), EMPTY_SLOT);
         Self {
             own: [empty; ACTION],
@@ -1396,22 +1398,22 @@ struct QueryPass<'a, S: Scalar, const STATE: usize, const ACTION: usize, const C
     state: &'a [S; STATE],
     overlaps: &'a mut [S],
     terms: &'a mut [S],
-    query: ValueQuery<S, ACTION>,
+    query: &'a mut ValueQuery<S, ACTION>,
 }
 
 impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> OverlapPass<S, STATE>
     for QueryPass<'_, S, STATE, ACTION, CAP>
 {
-    type Output = ValueQuery<S, ACTION>;
+    type Output = ();
 
     #[inline(always)]
-    fn run(self, overlap: impl Fn(&[S; STATE], &[S; STATE]) -> S) -> ValueQuery<S, ACTION> {
+    fn run(self, overlap: impl Fn(&[S; STATE], &[S; STATE]) -> S) {
         let Self {
             net,
             state,
             overlaps,
             terms,
-            mut query,
+            query,
         } = self;
         let gamma = &net.contribution;
         let slots = overlaps.iter_mut().zip(terms.iter_mut());
@@ -1440,7 +1442,6 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> Overl
                 _ => query.add(j, base, node, gamma, true),
             }
         }
-        query
     }
 }
 

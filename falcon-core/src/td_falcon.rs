@@ -157,7 +157,8 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         self.query_is_spare = b != self.current;
         if let (Some(o), Some(t)) = (self.overlaps.get_mut(b), self.terms.get_mut(b)) {
             if net.caches_queries() {
-                self.query = Some(net.state_terms_and_query(state, o, t));
+                let query = self.query.insert(ValueQuery::new(S::ZERO));
+                net.state_terms_and_query(state, o, t, query);
             } else {
                 net.state_terms(state, o, t);
             }
