@@ -96,6 +96,7 @@ fn check_value(
 }
 
 /// Validates a channel's values and converts them to the network's scalar.
+#[inline(always)]
 pub(crate) fn load<S: Scalar, const N: usize>(
     values: &[f32],
     channel: Channel,

@@ -495,6 +495,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         self.stats.trials = self.stats.trials.saturating_add(1);
     }
 
+    #[inline(always)]
     fn load_state(&self, state: &[f32]) -> Result<[S; STATE], InputError> {
         field::load(state, Channel::State, self.input_policy)
     }
