@@ -52,8 +52,11 @@
 //! one-hot action (recomputed when it learns; only the channels whose template changed are
 //! divided again). The pass reads only the values of a state up to its *binary tail*, a
 //! suffix of zeros with at most one 1, as a one-hot field makes ([`Scalar::unit_overlap_tail`]:
-//! the minefield's 8 bearing values cost one template read). Every shortcut gives the same
-//! values, bit for bit, as the definitions.
+//! the minefield's 8 bearing values cost one template read). The kernel for the tail's shape is
+//! chosen once per pass and the loop over the nodes is compiled for each kernel, so a node pays
+//! no dispatch; the capacity policy's twin search does the same with the binary tail of the
+//! node whose twin it seeks (templates lie in `[0, 1]`). Every shortcut gives the same values,
+//! bit for bit, as the definitions.
 //!
 //! # Capacity (spec §8)
 //!
