@@ -1351,10 +1351,10 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
     /// The winner and its choice value for every action in `valid` (`None` for the others).
     ///
     /// For action a the candidates are its own slot, its general slot and the class slots of
-    /// the other classes. The slots hold distinct nodes and the order (value, then lower
-    /// index) is total, so the best of them does not depend on the order they are compared
-    /// in: the best class slot other than a's is the best class slot overall, or the second
-    /// best if the best is a's.
+    /// the other classes. The class slot of a's own class may join them, as it never beats a's
+    /// own slot: its node is of class a, and with its action term (at least 0) it is valued at
+    /// least as much in a's own slot, which keeps the first node of the largest value. So the
+    /// best class slot of all stands for those of the other classes.
     pub(crate) fn finish(&self, valid: ActionSet) -> [Option<Choice<S>>; ACTION] {
         // Whether slot y beats slot x: a node beats an empty slot, a larger value beats a
         // smaller one, and the lower index breaks a tie.
@@ -1362,23 +1362,16 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
             y.1 != EMPTY_SLOT && (x.1 == EMPTY_SLOT || y.0 > x.0 || (y.0 == x.0 && y.1 < x.1))
         };
         let better = |x, y| if beats(y, x) { y } else { x };
-        let empty = (usize::MAX, (S::ZERO, EMPTY_SLOT));
-        let (mut first, mut second) = (empty, empty);
-        for (c, &slot) in self.class_best.iter().enumerate() {
-            if beats(slot, first.1) {
-                second = first;
-                first = (c, slot);
-            } else if beats(slot, second.1) {
-                second = (c, slot);
-            }
-        }
+        let class = self
+            .class_best
+            .iter()
+            .fold((S::ZERO, EMPTY_SLOT), |x, &y| better(x, y));
         let mut out = [None; ACTION];
         for (a, out) in out.iter_mut().enumerate() {
             if !valid.contains(a) {
                 continue;
             }
-            let other = if first.0 == a { second.1 } else { first.1 };
-            let best = better(better(self.own[a], self.general[a]), other);
+            let best = better(better(self.own[a], self.general[a]), class);
             *out = Some(if best.1 != EMPTY_SLOT && best.0 >= self.uncommitted {
                 Choice {
                     winner: Winner::Committed(usize::from(best.1)),
