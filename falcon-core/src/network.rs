@@ -1416,9 +1416,13 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> Overl
         // The common case (γ_1, γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
         // order, so a strictly larger value replaces a slot's node.
         let plain = gamma[0] > S::ZERO && gamma[1] > S::ZERO && gamma[2] == S::ZERO;
+        // γ_1 = 1/2 (the default for two channels) is a shift in fixed point.
+        let half = S::HALVE_IS_A_SHIFT && gamma[0] == S::from_f32(0.5);
         for (j, ((o, t), node)) in slots.zip(net.nodes.iter()).enumerate() {
             *o = overlap(state, &node.state);
-            let base = if plain {
+            let base = if plain && half {
+                o.sat_mul(node.inverse_denominator[0]).halve()
+            } else if plain {
                 choice_term(gamma[0], *o, node.inverse_denominator[0])
             } else {
                 state_term(gamma[0], *o, node)

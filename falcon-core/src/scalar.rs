@@ -99,6 +99,11 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
     fn sat_sub(self, other: Self) -> Self;
     /// Saturating multiplication.
     fn sat_mul(self, other: Self) -> Self;
+    /// One half of `self`: exactly `self.sat_mul(one half)`.
+    fn halve(self) -> Self;
+    /// Whether [`Scalar::halve`] is cheaper than a product: a shift for fixed point (a product
+    /// takes some 12 instructions on a Cortex-M0), a product itself for `f32`.
+    const HALVE_IS_A_SHIFT: bool;
     /// Division; a zero divisor gives the largest value of the type, never a panic.
     fn sat_div(self, other: Self) -> Self;
     /// `e^(self)`, for softmax (spec §6.3); saturates instead of overflowing.
@@ -373,6 +378,11 @@ impl Scalar for f32 {
         self * other
     }
     #[inline]
+    fn halve(self) -> Self {
+        self * 0.5
+    }
+    const HALVE_IS_A_SHIFT: bool = false;
+    #[inline]
     fn sat_div(self, other: Self) -> Self {
         // A quotient that overflows (1 / (α + |w|) with a subnormal α and an empty template,
         // found by the `snapshot_decode` fuzz target) saturates too: an infinite inverse
@@ -616,6 +626,13 @@ mod fixed_point {
                 fn sat_mul(self, other: Self) -> Self {
                     <$t>::from_bits(mul_round(self.to_bits(), other.to_bits()))
                 }
+                /// (2^15·y + 2^15) >> 16 = ⌊(y + 1)/2⌋, which never saturates.
+                #[inline]
+                fn halve(self) -> Self {
+                    let y = self.to_bits();
+                    <$t>::from_bits((y >> 1) + (y & 1))
+                }
+                const HALVE_IS_A_SHIFT: bool = true;
                 /// Rounds to nearest; a zero divisor gives the largest value.
                 #[inline]
                 fn sat_div(self, other: Self) -> Self {
@@ -709,6 +726,35 @@ mod fixed_point {
                     check(v.to_bits().wrapping_add_signed(d));
                     check((v + 0.5 / 65536.0).to_bits().wrapping_add_signed(d));
                 }
+            }
+        }
+
+        #[test]
+        fn halving_is_the_product_by_one_half() {
+            let half = I16F16::from_f32(0.5);
+            let edges = [
+                i32::MIN,
+                i32::MIN + 1,
+                -65537,
+                -3,
+                -2,
+                -1,
+                0,
+                1,
+                2,
+                3,
+                65535,
+                65536,
+            ];
+            let more = [65537, 1 << 20, i32::MAX - 1, i32::MAX];
+            let stride = (i32::MIN..=i32::MAX).step_by(65_521);
+            for y in edges.into_iter().chain(more).chain(stride) {
+                let y = I16F16::from_bits(y);
+                assert_eq!(y.halve(), half.sat_mul(y), "{y:?}");
+                assert_eq!(y.halve(), y.sat_mul(half), "{y:?}");
+            }
+            for v in [0.0f32, 1e-30, 0.3, 1.0, 6.25, 1e30] {
+                assert_eq!(v.halve().to_bits(), 0.5f32.sat_mul(v).to_bits());
             }
         }
 
