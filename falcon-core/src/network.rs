@@ -565,16 +565,44 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         terms: &mut [S],
         query: &mut ValueQuery<S, ACTION>,
     ) {
-        *query = ValueQuery::new(self.uncommitted_query_score(state, &self.contribution));
         let tail = in_unit_range(state).then(|| BinaryTail::of(state));
-        let pass = QueryPass {
+        let pass = OverlapsPass {
             net: self,
             state,
-            overlaps,
-            terms,
-            query,
+            overlaps: &mut *overlaps,
         };
-        with_tail_kernel(tail, state, pass)
+        with_tail_kernel(tail, state, pass);
+        *query = ValueQuery::new(self.uncommitted_query_score(state, &self.contribution));
+        let gamma = &self.contribution;
+        // The common case (γ_1, γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
+        // order, so a strictly larger value replaces a slot's node.
+        let plain = gamma[0] > S::ZERO && gamma[1] > S::ZERO && gamma[2] == S::ZERO;
+        // γ_1 = 1/2 (the default for two channels) is a shift in fixed point.
+        let half = S::HALVE_IS_A_SHIFT && gamma[0] == S::from_f32(0.5);
+        let slots = overlaps.iter().zip(terms.iter_mut());
+        for (j, ((&o, t), node)) in slots.zip(self.nodes.iter()).enumerate() {
+            let base = if plain && half {
+                o.sat_mul(node.inverse_denominator[0]).halve()
+            } else if plain {
+                choice_term(gamma[0], o, node.inverse_denominator[0])
+            } else {
+                state_term(gamma[0], o, node)
+            };
+            *t = base;
+            let c = usize::from(node.one_hot);
+            match (query.own.get_mut(c), query.class_best.get_mut(c)) {
+                (Some(own), Some(class)) if plain => {
+                    let t = base.sat_add(node.action_term);
+                    if t > own.0 {
+                        *own = (t, j as u16);
+                    }
+                    if base > class.0 {
+                        *class = (base, j as u16);
+                    }
+                }
+                _ => query.add(j, base, node, gamma, true),
+            }
+        }
     }
 
     /// Brings `query` (for the state whose current terms are `terms`) up to date after the
@@ -1388,59 +1416,23 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
     }
 }
 
-/// The pass of [`Falcon::state_terms_and_query`] over the nodes, for one overlap kernel.
-struct QueryPass<'a, S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> {
+/// The state overlaps of every node for [`Falcon::state_terms_and_query`], for one overlap
+/// kernel.
+struct OverlapsPass<'a, S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> {
     net: &'a Falcon<S, STATE, ACTION, CAP>,
     state: &'a [S; STATE],
     overlaps: &'a mut [S],
-    terms: &'a mut [S],
-    query: &'a mut ValueQuery<S, ACTION>,
 }
 
 impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> OverlapPass<S, STATE>
-    for QueryPass<'_, S, STATE, ACTION, CAP>
+    for OverlapsPass<'_, S, STATE, ACTION, CAP>
 {
     type Output = ();
 
     #[inline(always)]
     fn run(self, overlap: impl Fn(&[S; STATE], &[S; STATE]) -> S) {
-        let Self {
-            net,
-            state,
-            overlaps,
-            terms,
-            query,
-        } = self;
-        let gamma = &net.contribution;
-        let slots = overlaps.iter_mut().zip(terms.iter_mut());
-        // The common case (γ_1, γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
-        // order, so a strictly larger value replaces a slot's node.
-        let plain = gamma[0] > S::ZERO && gamma[1] > S::ZERO && gamma[2] == S::ZERO;
-        // γ_1 = 1/2 (the default for two channels) is a shift in fixed point.
-        let half = S::HALVE_IS_A_SHIFT && gamma[0] == S::from_f32(0.5);
-        for (j, ((o, t), node)) in slots.zip(net.nodes.iter()).enumerate() {
-            *o = overlap(state, &node.state);
-            let base = if plain && half {
-                o.sat_mul(node.inverse_denominator[0]).halve()
-            } else if plain {
-                choice_term(gamma[0], *o, node.inverse_denominator[0])
-            } else {
-                state_term(gamma[0], *o, node)
-            };
-            *t = base;
-            let c = usize::from(node.one_hot);
-            match (query.own.get_mut(c), query.class_best.get_mut(c)) {
-                (Some(own), Some(class)) if plain => {
-                    let t = base.sat_add(node.action_term);
-                    if t > own.0 {
-                        *own = (t, j as u16);
-                    }
-                    if base > class.0 {
-                        *class = (base, j as u16);
-                    }
-                }
-                _ => query.add(j, base, node, gamma, true),
-            }
+        for (o, node) in self.overlaps.iter_mut().zip(self.net.nodes.iter()) {
+            *o = overlap(self.state, &node.state);
         }
     }
 }
