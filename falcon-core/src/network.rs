@@ -54,9 +54,10 @@
 //! suffix of zeros with at most one 1, as a one-hot field makes ([`Scalar::unit_overlap_tail`]:
 //! the minefield's 8 bearing values cost one template read). The kernel for the tail's shape is
 //! chosen once per pass and the loop over the nodes is compiled for each kernel, so a node pays
-//! no dispatch; the capacity policy's twin search does the same with the binary tail of the
-//! node whose twin it seeks (templates lie in `[0, 1]`). Every shortcut gives the same values,
-//! bit for bit, as the definitions.
+//! no dispatch; the state terms and the value query follow in one loop of their own (a loop
+//! that does both keeps fewer registers for the kernel). The capacity policy's twin search
+//! takes the kernel of the binary tail of the node whose twin it seeks (templates lie in
+//! `[0, 1]`). Every shortcut gives the same values, bit for bit, as the definitions.
 //!
 //! # Capacity (spec §8)
 //!
