@@ -804,10 +804,9 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 threshold = vigilance[0].sat_mul(input_norms[0]);
                 if let Some(list) = &mut candidates {
                     list.retain(|k| {
-                        let node = self.nodes.get(k);
-                        let o = cached(cache, k)
-                            .or_else(|| node.map(|n| S::overlap(&pattern.state, &n.state)));
-                        o.is_some_and(|o| o >= threshold)
+                        self.nodes.get(k).is_some_and(|n| {
+                            cached_overlap(cache, k, &pattern.state, &n.state) >= threshold
+                        })
                     });
                 }
             }
@@ -836,8 +835,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let mut list = Candidates::new(uncommitted);
         let action = one_hot_index(&pattern.action);
         for (j, node) in self.nodes.iter().enumerate() {
-            let o_state =
-                cached(cache, j).unwrap_or_else(|| S::overlap(&pattern.state, &node.state));
+            let o_state = cached_overlap(cache, j, &pattern.state, &node.state);
             if o_state < threshold {
                 continue;
             }
@@ -1096,8 +1094,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             if pattern.reward[0] > node.reward[0] {
                 continue;
             }
-            let state_overlap =
-                || cached(cache, j).unwrap_or_else(|| S::overlap(&pattern.state, &node.state));
+            let state_overlap = || cached_overlap(cache, j, &pattern.state, &node.state);
             if let Some(o) = twin_overlap(&self.params.vigilance, x, class, node, state_overlap) {
                 keep_first_max(&mut best, o, j);
             }
@@ -1166,8 +1163,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             if m == v {
                 continue;
             }
-            let state_overlap =
-                || cached(cache, m).unwrap_or_else(|| S::overlap(x.0, &other.state));
+            let state_overlap = || cached_overlap(cache, m, x.0, &other.state);
             let Some(o) = twin_overlap(&self.params.vigilance, x, class, other, state_overlap)
             else {
                 continue;
@@ -1269,9 +1265,21 @@ pub(crate) struct ValueQuery<S, const ACTION: usize> {
 /// The index of an empty [`ValueQuery`] slot.
 const EMPTY_SLOT: u16 = u16::MAX;
 
+/// An empty [`ValueQuery`] slot: a value below every choice value (−1) and the largest index.
+fn empty_slot<S: Scalar>() -> (S, u16) {
+    (S::ZERO.sat_sub(S::ONE), EMPTY_SLOT)
+}
+
+/// Whether the node and value `y` take a slot from `x`: a larger value, or the same value and a
+/// lower index. A node beats an empty slot ([`empty_slot`]): choice values are at least 0.
+#[inline(always)]
+fn beats<S: Scalar>(y: (S, u16), x: (S, u16)) -> bool {
+    y.0 > x.0 || (y.0 == x.0 && y.1 < x.1)
+}
+
 impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
     pub(crate) fn new(uncommitted: S) -> Self {
-        let empty = (S::ZERO.sat_sub(S::ONE), EMPTY_SLOT);
+        let empty = empty_slot();
         Self {
             own: [empty; ACTION],
             class_best: [empty; ACTION],
@@ -1325,7 +1333,7 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
         }
         // Enter the new values (a slot it did not hold: the usual rule).
         for (slot, t) in [(&mut self.own[c], own_t), (&mut self.class_best[c], base)] {
-            if slot.1 == ju || t > slot.0 || (t == slot.0 && ju < slot.1) {
+            if slot.1 == ju || beats((t, ju), *slot) {
                 *slot = (t, ju);
             }
         }
@@ -1350,7 +1358,7 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
         let plus_reward = |t: S| reward_term.map_or(t, |r| t.sat_add(r));
         let j = j as u16;
         let enter = |slot: &mut (S, u16), t: S| {
-            if t > slot.0 || (t == slot.0 && j < slot.1) {
+            if beats((t, j), *slot) {
                 *slot = (t, j);
             }
         };
@@ -1385,16 +1393,11 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
     /// least as much in a's own slot, which keeps the first node of the largest value. So the
     /// best class slot of all stands for those of the other classes.
     pub(crate) fn finish(&self, valid: ActionSet) -> [Option<Choice<S>>; ACTION] {
-        // Whether slot y beats slot x: a node beats an empty slot, a larger value beats a
-        // smaller one, and the lower index breaks a tie.
-        let beats = |y: (S, u16), x: (S, u16)| {
-            y.1 != EMPTY_SLOT && (x.1 == EMPTY_SLOT || y.0 > x.0 || (y.0 == x.0 && y.1 < x.1))
-        };
         let better = |x, y| if beats(y, x) { y } else { x };
         let class = self
             .class_best
             .iter()
-            .fold((S::ZERO, EMPTY_SLOT), |x, &y| better(x, y));
+            .fold(empty_slot(), |x, &y| better(x, y));
         let mut out = [None; ACTION];
         for (a, out) in out.iter_mut().enumerate() {
             if !valid.contains(a) {
@@ -1596,6 +1599,12 @@ fn one_hot_index<S: Scalar>(action: &[S]) -> Option<usize> {
 #[inline]
 fn cached<S: Scalar>(cache: Option<&[S]>, j: usize) -> Option<S> {
     cache.and_then(|c| c.get(j).copied())
+}
+
+/// Entry `j` of an optional cache of state overlaps, or the overlap of `x` and `w` computed.
+#[inline]
+fn cached_overlap<S: Scalar>(cache: Option<&[S]>, j: usize, x: &[S], w: &[S]) -> S {
+    cached(cache, j).unwrap_or_else(|| S::overlap(x, w))
 }
 
 /// The state channel's term of Eq. (1) for `node` with state overlap `overlap` (0 if γ_1 = 0).
