@@ -566,25 +566,15 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         terms: &mut [S],
         query: &mut ValueQuery<S, ACTION>,
     ) {
-        let tail = in_unit_range(state).then(|| BinaryTail::of(state));
-        let pass = OverlapsPass {
-            net: self,
-            state,
-            overlaps: &mut *overlaps,
-        };
-        with_tail_kernel(tail, state, pass);
+        self.state_overlaps(state, overlaps);
         *query = ValueQuery::new(self.uncommitted_query_score(state, &self.contribution));
         let gamma = &self.contribution;
         // The common case (γ_1, γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
         // order, so a strictly larger value replaces a slot's node.
         let plain = gamma[0] > S::ZERO && gamma[1] > S::ZERO && gamma[2] == S::ZERO;
-        // γ_1 = 1/2 (the default for two channels) is a shift in fixed point.
-        let half = S::HALVE_IS_A_SHIFT && gamma[0] == S::from_f32(0.5);
         let slots = overlaps.iter().zip(terms.iter_mut());
         for (j, ((&o, t), node)) in slots.zip(self.nodes.iter()).enumerate() {
-            let base = if plain && half {
-                o.sat_mul(node.inverse_denominator[0]).halve()
-            } else if plain {
+            let base = if plain {
                 choice_term(gamma[0], o, node.inverse_denominator[0])
             } else {
                 state_term(gamma[0], o, node)
@@ -710,15 +700,23 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// queries for the state ([`Falcon::predict_actions_with_state_terms`]) and the learning
     /// presentation of it ([`Falcon::learn_with_state_terms`]) then read no state template.
     pub fn state_terms(&self, state: &[S; STATE], overlaps: &mut [S], terms: &mut [S]) {
+        self.state_overlaps(state, overlaps);
         let gamma = self.contribution[0];
-        for ((o, t), node) in overlaps
-            .iter_mut()
-            .zip(terms.iter_mut())
-            .zip(self.nodes.iter())
-        {
-            *o = S::overlap(state, &node.state);
-            *t = state_term(gamma, *o, node);
+        for ((&o, t), node) in overlaps.iter().zip(terms.iter_mut()).zip(self.nodes.iter()) {
+            *t = state_term(gamma, o, node);
         }
+    }
+
+    /// The state overlaps |state ∧ w_j^c1| of every committed node into `overlaps`, with the
+    /// kernel of the state's binary tail if it lies in `[0, 1]` (the same values).
+    fn state_overlaps(&self, state: &[S; STATE], overlaps: &mut [S]) {
+        let tail = in_unit_range(state).then(|| BinaryTail::of(state));
+        let pass = OverlapsPass {
+            net: self,
+            state,
+            overlaps,
+        };
+        with_tail_kernel(tail, state, pass);
     }
 
     /// [`Falcon::state_terms`] for node `j` alone: (overlap, term); zeros for an unknown index.
@@ -1420,8 +1418,7 @@ impl<S: Scalar, const ACTION: usize> ValueQuery<S, ACTION> {
     }
 }
 
-/// The state overlaps of every node for [`Falcon::state_terms_and_query`], for one overlap
-/// kernel.
+/// The state overlaps of every node ([`Falcon::state_overlaps`]), for one overlap kernel.
 struct OverlapsPass<'a, S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> {
     net: &'a Falcon<S, STATE, ACTION, CAP>,
     state: &'a [S; STATE],
@@ -1621,10 +1618,17 @@ fn state_term<S: Scalar, const STATE: usize, const ACTION: usize>(
     }
 }
 
-/// γ · overlap · 1/(α + norm): one channel's term of Eq. (1), without a division.
+/// γ · overlap · 1/(α + norm): one channel's term of Eq. (1), without a division. γ = 1/2 (the
+/// default for two channels) is a shift where that is cheaper than a product
+/// ([`Scalar::halve`]; the same value).
 #[inline]
 fn choice_term<S: Scalar>(gamma: S, overlap: S, inverse_denominator: S) -> S {
-    gamma.sat_mul(overlap.sat_mul(inverse_denominator))
+    let y = overlap.sat_mul(inverse_denominator);
+    if S::HALVE_IS_A_SHIFT && gamma == S::from_f32(0.5) {
+        y.halve()
+    } else {
+        gamma.sat_mul(y)
+    }
 }
 
 /// A field width as a scalar (the norm of an all-ones template).
