@@ -17,6 +17,7 @@
 #![no_main]
 
 mod meter;
+mod roofline;
 
 use core::mem::MaybeUninit;
 
@@ -231,13 +232,24 @@ fn main() -> ! {
         }
     }
 
+    // The roofline of the trained network (module `roofline`) with the last trial's final state,
+    // outside the agent's counts.
+    let max_region = meter.max_insns();
+    let mut overlaps = [<S as falcon_core::Scalar>::ZERO; CAPACITY];
+    let roof = roofline::measure(
+        &mut meter,
+        agent.network().categories(),
+        &env.observation().state,
+        &mut overlaps,
+    );
+
     let last_trials = if TRIALS.is_multiple_of(BLOCK) {
         BLOCK
     } else {
         TRIALS % BLOCK
     };
     say!(
-        "result target={} scalar={} capacity={} trials={} last_block_success={} last_block_trials={} steps={} node_steps={} agent_insns={} env_insns={} last_block_steps={} last_block_node_steps={} last_block_agent_insns={} max_region_insns={} stack_peak_bytes={}",
+        "result target={} scalar={} capacity={} trials={} last_block_success={} last_block_trials={} steps={} node_steps={} agent_insns={} env_insns={} last_block_steps={} last_block_node_steps={} last_block_agent_insns={} max_region_insns={} roofline_insns={} roofline_node_passes={} stack_peak_bytes={}",
         TARGET,
         SCALAR_NAME,
         CAPACITY,
@@ -251,7 +263,9 @@ fn main() -> ! {
         last.steps,
         last.node_steps,
         meter.insns(last.agent_ticks),
-        meter.max_insns(),
+        max_region,
+        roof.insns,
+        roof.node_passes,
         stack_peak()
     );
     debug::exit(debug::EXIT_SUCCESS);

@@ -9,9 +9,11 @@ firmware; SIZE_TOOL is `arm-none-eabi-size`. Prints
     target=... scalar=... capacity=... trials=3000 success_last_block=0.93 insns_per_step=...
     insns_per_node_step=... flash_bytes=... static_ram_bytes=... stack_peak_bytes=...
 
-and a second, indented line with the details (instructions per step and per node per step in the
-last block, the environment's instructions per step). Instructions are QEMU `-icount`
-instruction counts, not cycles. Exits 1 if the log has no result line.
+and two indented lines: the details (instructions per step and per node per step in the last
+block, the environment's instructions per step), and the device roofline (src/roofline.rs: one
+min-and-sum pass over each node's 25 template weights) with the agent's instructions per node
+and step over it. Instructions are QEMU `-icount` instruction counts, not cycles. Exits 1 if the
+log has no result line.
 """
 
 import subprocess
@@ -51,6 +53,12 @@ def main() -> int:
         f"insns_per_node_step={last_per_node_step:.1f}; env insns_per_step="
         f"{n('env_insns') / steps:.0f}; steps={steps} mean_nodes={node_steps / steps:.1f} "
         f"(instruction counts from QEMU -icount, not cycles)"
+    )
+    roofline = n("roofline_insns") / n("roofline_node_passes")
+    print(
+        f"  roofline: one pass over a node's 25 weights = {roofline:.1f} insns "
+        f"({roofline / 25:.2f} per weight); insns_per_node_step / roofline = "
+        f"{per_node_step / roofline:.2f} (last block {last_per_node_step / roofline:.2f})"
     )
     return 0
 
