@@ -177,18 +177,20 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
 
     /// [`Scalar::overlap`] of an input `x` with values in `[0, 1]` and a template `w` when `x`
     /// has the *binary tail* `tail` ([`BinaryTail::of`]): the same value, from the leading
-    /// values up to the next multiple of 4 past `tail.dense` (at least 4) and one template value.
+    /// values up to the next even length from `tail.dense` (at least 4) and one template value.
     ///
     /// Why it is the same: a zero input contributes `0 ∧ w = 0` to its lane, and adding a zero
     /// leaves a lane unchanged (for `f32` too: a lane starts at +0 and adding ±0 to it is
     /// exact); an input of 1 contributes `1 ∧ w = w` (templates lie in `[0, 1]`). The one's
     /// template value, if it lies past the summed prefix, is added to its lane (index mod 4)
     /// after that lane's other terms, which all have lower indices, as [`Scalar::lane_sum`]
-    /// adds them. The prefix is a whole number of 4-value chunks so that its kernel has a
-    /// length known at compile time (unrolled, its inputs kept in registers). One-hot fields
-    /// (the minefield's bearing: 8 of its 18 state values) then cost one read instead of a
-    /// minimum and an addition per value. Prefixes of up to 16 values have kernels of their
-    /// own; a tail that begins later saves nothing (every value is summed).
+    /// adds them. The prefix has an even length so that its kernel has a length known at
+    /// compile time (unrolled, its inputs kept in registers): seven kernels, of 4, 6, .., 16
+    /// values, cover every prefix of up to 16, summing at most one value more than needed past
+    /// 4 (a kernel per length would double the code to save half a value per node). One-hot fields (the minefield's
+    /// bearing: 8 of its 18 state values) then cost one read instead of a minimum and an
+    /// addition per value, and the minefield reads 10 + 1 of its 18 state values. A tail that
+    /// begins past 16 saves nothing (every value is summed).
     #[inline(always)]
     fn unit_overlap_tail<const N: usize>(x: &[Self; N], w: &[Self; N], tail: BinaryTail) -> Self {
         /// One overlap as an [`OverlapPass`].
@@ -274,11 +276,14 @@ pub(crate) fn with_tail_kernel<S: Scalar, const N: usize, P: OverlapPass<S, N>>(
             .all(|&v| v == S::ZERO || v == S::ONE)
     );
     let one = tail.one;
-    match tail.dense.div_ceil(4) {
-        0 | 1 => pass.run(|x, w| prefix_overlap::<S, N, 4>(x, w, one)),
-        2 => pass.run(|x, w| prefix_overlap::<S, N, 8>(x, w, one)),
-        3 => pass.run(|x, w| prefix_overlap::<S, N, 12>(x, w, one)),
-        4 => pass.run(|x, w| prefix_overlap::<S, N, 16>(x, w, one)),
+    match tail.dense.div_ceil(2) {
+        0..=2 => pass.run(|x, w| prefix_overlap::<S, N, 4>(x, w, one)),
+        3 => pass.run(|x, w| prefix_overlap::<S, N, 6>(x, w, one)),
+        4 => pass.run(|x, w| prefix_overlap::<S, N, 8>(x, w, one)),
+        5 => pass.run(|x, w| prefix_overlap::<S, N, 10>(x, w, one)),
+        6 => pass.run(|x, w| prefix_overlap::<S, N, 12>(x, w, one)),
+        7 => pass.run(|x, w| prefix_overlap::<S, N, 14>(x, w, one)),
+        8 => pass.run(|x, w| prefix_overlap::<S, N, 16>(x, w, one)),
         _ => pass.run(|x, w| S::unit_total(S::unit_lanes(x, w))),
     }
 }
