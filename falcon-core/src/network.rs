@@ -572,14 +572,8 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         // The common case (γ_1, γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
         // order, so a strictly larger value replaces a slot's node.
         let plain = gamma[0] > S::ZERO && gamma[1] > S::ZERO && gamma[2] == S::ZERO;
-        let slots = overlaps.iter().zip(terms.iter_mut());
-        for (j, ((&o, t), node)) in slots.zip(self.nodes.iter()).enumerate() {
-            let base = if plain {
-                choice_term(gamma[0], o, node.inverse_denominator[0])
-            } else {
-                state_term(gamma[0], o, node)
-            };
-            *t = base;
+        terms_from_overlaps(gamma[0], overlaps, &self.nodes, terms);
+        for (j, (&base, node)) in terms.iter().zip(self.nodes.iter()).enumerate() {
             let c = usize::from(node.one_hot);
             match (query.own.get_mut(c), query.class_best.get_mut(c)) {
                 (Some(own), Some(class)) if plain => {
@@ -701,10 +695,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// presentation of it ([`Falcon::learn_with_state_terms`]) then read no state template.
     pub fn state_terms(&self, state: &[S; STATE], overlaps: &mut [S], terms: &mut [S]) {
         self.state_overlaps(state, overlaps);
-        let gamma = self.contribution[0];
-        for ((&o, t), node) in overlaps.iter().zip(terms.iter_mut()).zip(self.nodes.iter()) {
-            *t = state_term(gamma, o, node);
-        }
+        terms_from_overlaps(self.contribution[0], overlaps, &self.nodes, terms);
     }
 
     /// The state overlaps |state ∧ w_j^c1| of every committed node into `overlaps`, with the
@@ -1618,13 +1609,48 @@ fn state_term<S: Scalar, const STATE: usize, const ACTION: usize>(
     }
 }
 
+/// The state terms of Eq. (1) of `nodes` from their state overlaps, into `terms`: what
+/// [`state_term`] gives for each, with the test of γ_1 made once for the loop (each case of
+/// [`choice_term`] has a loop of its own).
+fn terms_from_overlaps<S: Scalar, const STATE: usize, const ACTION: usize>(
+    gamma: S,
+    overlaps: &[S],
+    nodes: &[Category<S, STATE, ACTION>],
+    terms: &mut [S],
+) {
+    #[inline(always)]
+    fn fill<S: Scalar, const STATE: usize, const ACTION: usize>(
+        overlaps: &[S],
+        nodes: &[Category<S, STATE, ACTION>],
+        terms: &mut [S],
+        weigh: impl Fn(S) -> S,
+    ) {
+        for ((&o, node), t) in overlaps.iter().zip(nodes).zip(terms.iter_mut()) {
+            *t = weigh(o.sat_mul(node.inverse_denominator[0]));
+        }
+    }
+    if gamma <= S::ZERO {
+        fill(overlaps, nodes, terms, |_| S::ZERO);
+    } else if halves(gamma) {
+        fill(overlaps, nodes, terms, S::halve);
+    } else {
+        fill(overlaps, nodes, terms, |y| gamma.sat_mul(y));
+    }
+}
+
+/// Whether [`choice_term`] takes γ = 1/2 as a [`Scalar::halve`].
+#[inline]
+fn halves<S: Scalar>(gamma: S) -> bool {
+    S::HALVE_IS_A_SHIFT && gamma == S::from_f32(0.5)
+}
+
 /// γ · overlap · 1/(α + norm): one channel's term of Eq. (1), without a division. γ = 1/2 (the
 /// default for two channels) is a shift where that is cheaper than a product
 /// ([`Scalar::halve`]; the same value).
 #[inline]
 fn choice_term<S: Scalar>(gamma: S, overlap: S, inverse_denominator: S) -> S {
     let y = overlap.sat_mul(inverse_denominator);
-    if S::HALVE_IS_A_SHIFT && gamma == S::from_f32(0.5) {
+    if halves(gamma) {
         y.halve()
     } else {
         gamma.sat_mul(y)
