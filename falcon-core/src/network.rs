@@ -567,16 +567,27 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         query: &mut ValueQuery<S, ACTION>,
     ) {
         self.state_overlaps(state, overlaps);
-        *query = ValueQuery::new(self.uncommitted_query_score(state, &self.contribution));
+        let uncommitted = self.uncommitted_query_score(state, &self.contribution);
         let gamma = &self.contribution;
-        // The common case (γ_1, γ_2 > 0, γ_3 = 0, one-hot nodes) inline: nodes come in index
-        // order, so a strictly larger value replaces a slot's node.
-        let plain = gamma[0] > S::ZERO && gamma[1] > S::ZERO && gamma[2] == S::ZERO;
         terms_from_overlaps(gamma[0], overlaps, &self.nodes, terms);
+        // The common case (γ_1, γ_2 > 0, γ_3 = 0) has a loop of its own.
+        if gamma[0] > S::ZERO && gamma[1] > S::ZERO && gamma[2] == S::ZERO {
+            *query = ValueQuery::new(uncommitted);
+            self.plain_query(terms, query);
+        } else {
+            *query = self.query_from_terms(uncommitted, terms);
+        }
+    }
+
+    /// [`Falcon::query_from_terms`] into `query` (new, with its uncommitted value) when
+    /// γ_1, γ_2 > 0 and γ_3 = 0, with a one-hot node's slots updated inline: nodes come in
+    /// index order, so a strictly larger value replaces a slot's node.
+    fn plain_query(&self, terms: &[S], query: &mut ValueQuery<S, ACTION>) {
+        let gamma = &self.contribution;
         for (j, (&base, node)) in terms.iter().zip(self.nodes.iter()).enumerate() {
             let c = usize::from(node.one_hot);
             match (query.own.get_mut(c), query.class_best.get_mut(c)) {
-                (Some(own), Some(class)) if plain => {
+                (Some(own), Some(class)) => {
                     let t = base.sat_add(node.action_term);
                     if t > own.0 {
                         *own = (t, j as u16);

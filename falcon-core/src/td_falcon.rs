@@ -664,11 +664,20 @@ mod tests {
     }
 
     /// The value query the agent keeps across steps (updated for the changed node only) is
-    /// the one a fresh query computes, on a full network whose capacity policy rewrites nodes.
+    /// the one a fresh query computes, on a full network whose capacity policy rewrites nodes,
+    /// for the default contribution vector (the value-query pass's common case) and for
+    /// vectors with γ_3 > 0 or γ_2 = 0 (its general case).
     #[test]
     fn kept_value_query_equals_a_fresh_one() {
+        for contribution in [[0.5, 0.5, 0.0], [0.4, 0.3, 0.3], [1.0, 0.0, 0.0]] {
+            kept_value_query_equals_a_fresh_one_with(contribution);
+        }
+    }
+
+    fn kept_value_query_equals_a_fresh_one_with(contribution: [f32; 3]) {
         let mut p = Params::delayed_reward();
         p.vigilance = [0.9, 0.2, 0.5];
+        p.contribution = contribution;
         let mut a = TdFalcon::<f32, 4, 3, 6>::new(&p.check().unwrap());
         let mut rng = Pcg32::seed_from_u64(3);
         let mut seed = 17u32;
@@ -700,13 +709,17 @@ mod tests {
             let fresh = a.network().predict_actions(&s2, ActionSet::all(3), &gamma);
             if let Some(q) = a.cache.query_of(&s2) {
                 kept += 1;
-                assert_eq!(q.finish(ActionSet::all(3)), fresh, "step {step}");
+                assert_eq!(
+                    q.finish(ActionSet::all(3)),
+                    fresh,
+                    "step {step}, γ {contribution:?}"
+                );
             }
             s = s2;
         }
         assert!(
             kept > 2900 && rewritten > 100,
-            "{kept} kept, {rewritten} rewritten"
+            "{kept} kept, {rewritten} rewritten, γ {contribution:?}"
         );
     }
 
