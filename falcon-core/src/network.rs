@@ -1642,12 +1642,10 @@ fn terms_from_overlaps<S: Scalar, const STATE: usize, const ACTION: usize>(
             *t = weigh(o.sat_mul(node.inverse_denominator[0]));
         }
     }
-    if gamma <= S::ZERO {
-        fill(overlaps, nodes, terms, |_| S::ZERO);
-    } else if halves(gamma) {
-        fill(overlaps, nodes, terms, S::halve);
-    } else {
-        fill(overlaps, nodes, terms, |y| gamma.sat_mul(y));
+    match (gamma > S::ZERO, halves(gamma)) {
+        (false, _) => fill(overlaps, nodes, terms, |_| S::ZERO),
+        (true, true) => fill(overlaps, nodes, terms, S::halve),
+        (true, false) => fill(overlaps, nodes, terms, |y| gamma.sat_mul(y)),
     }
 }
 
