@@ -186,11 +186,12 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + sealed::Sealed {
     /// after that lane's other terms, which all have lower indices, as [`Scalar::lane_sum`]
     /// adds them. The prefix has an even length so that its kernel has a length known at
     /// compile time (unrolled, its inputs kept in registers): seven kernels, of 4, 6, .., 16
-    /// values, cover every prefix of up to 16, summing at most one value more than needed past
-    /// 4 (a kernel per length would double the code to save half a value per node). One-hot fields (the minefield's
-    /// bearing: 8 of its 18 state values) then cost one read instead of a minimum and an
-    /// addition per value, and the minefield reads 10 + 1 of its 18 state values. A tail that
-    /// begins past 16 saves nothing (every value is summed).
+    /// values, cover every prefix up to 16, and past 4 each sums at most one value more than
+    /// the tail requires (a kernel per length would double the code to save half a value per
+    /// node). One-hot fields (the minefield's bearing: 8 of its 18 state values) then cost one
+    /// read instead of a minimum and an addition per value: the minefield's state pass reads
+    /// 10 + 1 of its 18 values. A tail that begins past 16 saves nothing (every value is
+    /// summed).
     #[inline(always)]
     fn unit_overlap_tail<const N: usize>(x: &[Self; N], w: &[Self; N], tail: BinaryTail) -> Self {
         /// One overlap as an [`OverlapPass`].
