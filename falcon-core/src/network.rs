@@ -54,8 +54,8 @@
 //! suffix of zeros with at most one 1, as a one-hot field makes ([`Scalar::unit_overlap_tail`]:
 //! the minefield's 8 bearing values cost one template read). The kernel for the tail's shape is
 //! chosen once per pass and the loop over the nodes is compiled for each kernel, so a node pays
-//! no dispatch; the state terms and the value query follow in one loop of their own (a loop
-//! that does both keeps fewer registers for the kernel). The capacity policy's twin search
+//! no dispatch; the state terms and the value query follow in loops of their own (a loop
+//! that does more keeps fewer registers for the kernel). The capacity policy's twin search
 //! takes the kernel of the binary tail of the node whose twin it seeks (templates lie in
 //! `[0, 1]`). Every shortcut gives the same values, bit for bit, as the definitions.
 //!
@@ -555,10 +555,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         !self.params.predict_with_vigilance
     }
 
-    /// [`Falcon::state_terms`] and the value query for `state` in one pass over the nodes, into
-    /// `query` (in place: it is some 30 words): [`ValueQuery::finish`] gives what
-    /// [`Falcon::predict_actions`] returns with the configured contribution vector (when
-    /// [`Falcon::caches_queries`]).
+    /// [`Falcon::state_terms`] and the value query for `state`, into `query` (in place: it is
+    /// some 30 words), in one pass over the state templates and two loops over what it cached:
+    /// [`ValueQuery::finish`] gives what [`Falcon::predict_actions`] returns with the
+    /// configured contribution vector (when [`Falcon::caches_queries`]).
     pub(crate) fn state_terms_and_query(
         &self,
         state: &[S; STATE],
@@ -568,20 +568,13 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     ) {
         self.state_overlaps(state, overlaps);
         let uncommitted = self.uncommitted_query_score(state, &self.contribution);
-        let gamma = &self.contribution;
-        terms_from_overlaps(gamma[0], overlaps, &self.nodes, terms);
-        // The common case (γ_1, γ_2 > 0, γ_3 = 0) has a loop of its own.
-        if gamma[0] > S::ZERO && gamma[1] > S::ZERO && gamma[2] == S::ZERO {
-            *query = ValueQuery::new(uncommitted);
-            self.plain_query(terms, query);
-        } else {
-            *query = self.query_from_terms(uncommitted, terms);
-        }
+        terms_from_overlaps(self.contribution[0], overlaps, &self.nodes, terms);
+        self.query_from_terms(uncommitted, terms, query);
     }
 
-    /// [`Falcon::query_from_terms`] into `query` (new, with its uncommitted value) when
-    /// γ_1, γ_2 > 0 and γ_3 = 0, with a one-hot node's slots updated inline: nodes come in
-    /// index order, so a strictly larger value replaces a slot's node.
+    /// [`Falcon::query_from_terms`] when γ_1, γ_2 > 0 and γ_3 = 0, into `query` (new), with a
+    /// one-hot node's slots updated inline: nodes come in index order, so a strictly larger
+    /// value replaces a slot's node.
     fn plain_query(&self, terms: &[S], query: &mut ValueQuery<S, ACTION>) {
         let gamma = &self.contribution;
         for (j, (&base, node)) in terms.iter().zip(self.nodes.iter()).enumerate() {
@@ -617,21 +610,31 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 (Some(node), Some(&t)) if !query.holds(j) => query.add(j, t, node, gamma, true),
                 (Some(node), Some(&t)) if query.keeps(j, t, node, gamma) => {}
                 _ => {
-                    *query = self.query_from_terms(query.uncommitted, terms);
+                    self.query_from_terms(query.uncommitted, terms, query);
                     return;
                 }
             }
         }
-        debug_assert_eq!(*query, self.query_from_terms(query.uncommitted, terms));
+        debug_assert!({
+            let mut fresh = ValueQuery::new(query.uncommitted);
+            self.query_from_terms(query.uncommitted, terms, &mut fresh);
+            fresh == *query
+        });
     }
 
-    /// The value query from the state terms of every node (uncommitted value `uncommitted`).
-    fn query_from_terms(&self, uncommitted: S, terms: &[S]) -> ValueQuery<S, ACTION> {
-        let mut query = ValueQuery::new(uncommitted);
-        for (j, (node, &t)) in self.nodes.iter().zip(terms).enumerate() {
-            query.add(j, t, node, &self.contribution, true);
+    /// The value query from the state terms of every node (uncommitted value `uncommitted`),
+    /// into `query` (in place: it is some 30 words). The common case (γ_1, γ_2 > 0, γ_3 = 0)
+    /// has a loop of its own ([`Falcon::plain_query`]).
+    fn query_from_terms(&self, uncommitted: S, terms: &[S], query: &mut ValueQuery<S, ACTION>) {
+        *query = ValueQuery::new(uncommitted);
+        let gamma = &self.contribution;
+        if gamma[0] > S::ZERO && gamma[1] > S::ZERO && gamma[2] == S::ZERO {
+            self.plain_query(terms, query);
+        } else {
+            for (j, (node, &t)) in self.nodes.iter().zip(terms).enumerate() {
+                query.add(j, t, node, gamma, true);
+            }
         }
-        query
     }
 
     /// A learning presentation (spec §4): search, resonance or reset with match tracking,
