@@ -153,15 +153,18 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
 
     /// Computes the values of `state` into buffer `b`, and its value query.
     fn fill_buffer(&mut self, b: usize, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
-        self.query = None;
         self.query_is_spare = b != self.current;
-        if let (Some(o), Some(t)) = (self.overlaps.get_mut(b), self.terms.get_mut(b)) {
-            if net.caches_queries() {
-                let query = self.query.insert(ValueQuery::new(S::ZERO));
+        match (self.overlaps.get_mut(b), self.terms.get_mut(b)) {
+            (Some(o), Some(t)) if net.caches_queries() => {
+                // Written over in place (the pass initialises it).
+                let query = self.query.get_or_insert_with(|| ValueQuery::new(S::ZERO));
                 net.state_terms_and_query(state, o, t, query);
-            } else {
+            }
+            (Some(o), Some(t)) => {
+                self.query = None;
                 net.state_terms(state, o, t);
             }
+            _ => self.query = None,
         }
     }
 
