@@ -9,6 +9,7 @@
 //! one uncommitted node at all times" true by construction, and the RAM at what the committed
 //! templates need.
 
+use crate::field::sole_nonzero;
 use crate::scalar::Scalar;
 
 /// 1 / (α + |w|): the inverse choice denominator of a template.
@@ -74,15 +75,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTI
         if changed[2] {
             self.inverse_denominator[2] = inverse(alpha[2], &self.reward);
         }
-        let mut nonzero = self
-            .action
-            .iter()
-            .enumerate()
-            .filter(|(_, w)| **w != S::ZERO);
-        self.one_hot = match (nonzero.next(), nonzero.next()) {
-            (Some((c, _)), None) => c as u8,
-            _ => u8::MAX,
-        };
+        self.one_hot = sole_nonzero(&self.action).map_or(u8::MAX, |c| c as u8);
         self.action_term = match self.one_hot_action() {
             Some(c) => gamma_action.sat_mul(self.action[c].sat_mul(self.inverse_denominator[1])),
             None => S::ZERO,

@@ -15,6 +15,7 @@ use core::fmt;
 
 /// A parameter outside its domain. The offending value is carried as `f32`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum ParamError {
     /// A choice parameter α (spec §2) is not finite or not > 0.
@@ -80,6 +81,7 @@ impl core::error::Error for ParamError {}
 
 /// Which input channel a value belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Channel {
     /// The sensory field F1^c1 (the state).
     State,
@@ -101,6 +103,7 @@ impl fmt::Display for Channel {
 
 /// A run-time input the network cannot use. The call that returned it changed nothing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum InputError {
     /// A value is NaN or infinite.
@@ -166,6 +169,7 @@ impl core::error::Error for InputError {}
 
 /// An error of an agent call (sense, act, learn). The call changed nothing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum Error {
     /// An input value or length is unusable.

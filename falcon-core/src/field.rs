@@ -19,6 +19,7 @@ use crate::scalar::Scalar;
 
 /// What to do with a finite input value outside `[0, 1]` (spec §1, Rust API decision).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum InputPolicy {
     /// Return [`InputError::OutOfRange`] (the default).
     #[default]
@@ -134,6 +135,21 @@ pub(crate) fn reward_vector<S: Scalar>(r: S) -> [S; 2] {
     [r, S::ONE.sat_sub(r)]
 }
 
+/// The index of the only nonzero value of `v`, if there is exactly one (the action of a
+/// one-hot or a learned one-hot action template: one weight `> 0`, the others 0).
+pub(crate) fn sole_nonzero<S: Scalar>(v: &[S]) -> Option<usize> {
+    let mut nonzero = v.iter().enumerate().filter(|(_, x)| **x != S::ZERO);
+    match (nonzero.next(), nonzero.next()) {
+        (Some((c, _)), None) => Some(c),
+        _ => None,
+    }
+}
+
+/// The action a if `action` is exactly the one-hot vector of a (1 at a, 0 elsewhere).
+pub(crate) fn one_hot_index<S: Scalar>(action: &[S]) -> Option<usize> {
+    sole_nonzero(action).filter(|&a| action[a] == S::ONE)
+}
+
 /// The one-hot action vector of action `a` (spec §1: actions are not complement coded).
 pub(crate) fn one_hot<S: Scalar, const N: usize>(a: usize) -> [S; N] {
     let mut v = [S::ZERO; N];
@@ -155,6 +171,7 @@ pub(crate) fn one_hot<S: Scalar, const N: usize>(a: usize) -> [S; N] {
 /// assert_eq!(valid.iter().collect::<heapless::Vec<usize, 5>>().as_slice(), &[1, 2, 4]);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ActionSet(u32);
 
 impl ActionSet {

@@ -3,23 +3,26 @@
 //! FALCON, R-FALCON and TD-FALCON (Tan, Lu & Xiao, *IEEE TNN* 19(2), 2008): a self-organizing
 //! neural network of the adaptive-resonance family that learns by reinforcement, written for
 //! microcontroller firmware. `#![no_std]`, no allocation, no `unsafe`, no panic on user input.
-//! The algorithm follows the project's specification (`spec/falcon.md`); section numbers below
+//! The algorithm is described in the repository's `docs/algorithm.md`; section numbers below
 //! ("§4") refer to it.
 //!
 //! ## Architecture, bottom up
 //!
-//! - [`scalar`]: the number type. Kernels compute through the sealed [`Scalar`] trait (`f32`
-//!   now; a fixed-point type plugs in without touching them).
+//! - [`scalar`]: the number type, [`Scalar`] (`f32`; `I16F16` with the `fixed` feature), with
+//!   its precision contract. The summation kernels behind it are private to the crate.
 //! - [`field`]: the three input fields (state, action, reward), the validation boundary, complement
 //!   coding, [`ActionSet`].
 //! - [`category`]: a committed category node, its three templates and its confidence.
-//! - [`network`]: [`Falcon`], the network: choice, code competition, readout, template matching,
-//!   vigilance, match tracking, template learning, node creation, confidence and capacity (§3, §4,
-//!   §8).
-//! - [`td`]: the TD rules Q, BQ, S, BS and the Q readout (§6.2, §6.4).
+//! - [`network`]: [`Falcon`], the network: choice and competition (§3), the learning search
+//!   with match tracking, template learning and node creation (§4), confidence and the capacity
+//!   policy (§8), the value query (§6.2), one file per concern. It keeps the state pass of the
+//!   last state it was shown, so a prediction and the learning presentation of the same state
+//!   read every state template once.
+//! - [`td`]: TD-FALCON (§6): the TD rules Q, BQ, S, BS and the Q readout, and the agent
+//!   [`TdFalcon`].
+//! - [`r_falcon`]: R-FALCON (§5), the agent [`RFalcon`].
 //! - [`policy`]: ε-greedy, greedy and softmax action selection and the random-number protocol
 //!   (§6.3).
-//! - [`td_falcon`] and [`r_falcon`]: the agents, [`TdFalcon`] (§6) and [`RFalcon`] (§5).
 //! - [`params`]: [`Params`] with the Table II presets, validated once into a [`Config`].
 //! - [`error`]: small typed errors.
 //! - `snapshot` (feature `serde`): save and load networks and agents as checked, CRC-guarded
@@ -49,21 +52,19 @@
 //!
 //! ## Memory
 //!
-//! A network is a value of fixed size: `Falcon<S, STATE, ACTION, CAP>` stores `CAP` category nodes
-//! inline, each `STATE + ACTION + 2` template values, its three inverse choice denominators and
-//! the cached action term of its one-hot action (one `S` each), the one-hot action's index
-//! (`u8`, padded), a confidence (one `S`) and a last-used step (`u32`). For the minefield
-//! (18 state values, 5 actions) with `f32` or `I16F16`, a node is
-//! 25 · 4 + 3 · 4 + 4 + 4 + 4 + 4 = 128 bytes. The rest of the network is a constant: the node
-//! count (`u16`), the converted parameters, the contribution vector, the step clock and four
-//! counters. The capacity policy adds each node's *twin* (its closest compatible node: an
-//! index, `u16`, and an overlap, one `S`; see [`network`]), 6 bytes per node. `TdFalcon` adds
-//! 16 bytes per node (the state overlaps and state terms of the current and the next state, see
-//! [`network`] on the work per step) and a constant (its parameters, the pending step and the
-//! kept value query, 124 bytes for 5 actions). The learning search uses a stack buffer of
-//! 6 bytes per node while it runs. The sizes are checked by a test in `network.rs`
-//! (`memory_is_weights_plus_a_constant`), printed by `cargo run -p falcon-core --example sizes`
-//! and listed in the README.
+//! A network is a value of fixed size: `Falcon<S, STATE, ACTION, CAP>` stores `CAP` category
+//! nodes inline, each `STATE + ACTION + 2` template values, its three inverse choice
+//! denominators and the cached action term of its one-hot action (one `S` each), the one-hot
+//! action's index (`u8`, padded), a confidence (one `S`) and a last-used step (`u32`). For the
+//! minefield (18 state values, 5 actions) with `f32` or `I16F16`, a node is
+//! 25 · 4 + 3 · 4 + 4 + 4 + 4 + 4 = 128 bytes. Per node the network adds the capacity policy's
+//! *twin* (an index, `u16`, and an overlap, one `S`: 6 bytes) and its state pass (a state
+//! overlap and a state term: 8 bytes), 142 bytes in all. The rest is a constant: the converted
+//! parameters, the counters, the clock, and the state pass's state and value query (332 bytes
+//! for the minefield). `TdFalcon` keeps a second state pass (8 bytes per node) and a constant
+//! (its parameters, the step in progress, the second pass's state and query): 150 bytes per
+//! node plus 736. The learning search uses a stack buffer of 6 bytes per node while it runs.
+//! `cargo run -p falcon-core --example sizes` prints the sizes; a test in `network` checks them.
 //!
 //! ## Determinism
 //!
@@ -71,22 +72,21 @@
 //! the documented protocol of [`policy`]: the same seed gives the same run, bit for bit, on the
 //! same build.
 //!
-//! ## Choices where the spec leaves room
+//! ## Choices where the algorithm leaves room
 //!
 //! - The uncommitted node is implicit (all ones, never stored), so there is always exactly one.
 //! - Match tracking raises the state vigilance whenever the state channel passed and another
-//!   channel failed (§4 step 4).
+//!   channel failed (§4).
 //! - On eviction the new pattern takes the evicted node's slot (index), so other indices stay put.
 //! - When the network is full, the default [`CapacityPolicy::EvictRedundant`] gives up
 //!   redundant knowledge (one node of the closest compatible pair, or merges the pattern into
-//!   its closest compatible node) instead of the lowest-confidence node of §8 item 3
-//!   ([`CapacityPolicy::EvictLowestConfidence`], still available): capped at 64 nodes,
-//!   BQ-FALCON keeps 91% success with delayed reward instead of 61-65% (see [`params`] and
-//!   [`network`]). A network that never fills behaves the same under every policy.
+//!   its closest compatible node) instead of the lowest-confidence node
+//!   ([`CapacityPolicy::EvictLowestConfidence`], still available); `docs/capacity.md` compares
+//!   them. A network that never fills behaves the same under every policy.
 //! - [`Falcon::end_step`] decays confidences once per sense-act-learn step; both agents learn at
-//!   most once per step, so "per step" and "per learning presentation" (§8 item 1) coincide for
+//!   most once per step, so "per step" and "per learning presentation" (§8) coincide for
 //!   them. Low-level users call it at the rate they choose.
-//! - The TD agent reinforces a node whenever a learning presentation resonates with it (§8 item 2);
+//! - The TD agent reinforces a node whenever a learning presentation resonates with it (§8);
 //!   the optional penalty on large TD errors is not implemented.
 
 #![no_std]
@@ -100,6 +100,7 @@ pub mod category;
 mod defmt;
 pub mod error;
 pub mod field;
+mod kernel;
 pub mod network;
 pub mod params;
 pub mod policy;
@@ -108,7 +109,6 @@ pub mod scalar;
 #[cfg(feature = "serde")]
 pub mod snapshot;
 pub mod td;
-pub mod td_falcon;
 
 pub use category::Category;
 pub use error::{Channel, Error, InputError, ParamError};
@@ -122,4 +122,4 @@ pub use r_falcon::{Feedback, RFalcon, ReactiveReport};
 pub use scalar::Scalar;
 #[cfg(feature = "serde")]
 pub use snapshot::{SnapshotError, SnapshotInfo, SnapshotKind};
-pub use td_falcon::{Next, StepReport, TdFalcon, TdStats};
+pub use td::{Next, StepReport, TdFalcon, TdStats};

@@ -21,6 +21,7 @@ use crate::field::InputPolicy;
 
 /// The temporal-difference rule of TD-FALCON (spec §6.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum TdRule {
     /// Q-FALCON: threshold Q-learning, Eqs. (9)-(11).
     QLearning,
@@ -46,6 +47,7 @@ impl TdRule {
 
 /// How a node's reward template is read as a Q value (spec §6.2 and §11 item 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum QReadout {
     /// Q = w^c3_1, the first component; the reference code's rule and the default.
     #[default]
@@ -58,6 +60,7 @@ pub enum QReadout {
 
 /// Which next action SARSA bootstraps from (spec §6.4, §11 item 4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum SarsaMode {
     /// True on-policy SARSA: a' is chosen by the behaviour policy, kept, and executed at the next
     /// step (the default).
@@ -69,6 +72,7 @@ pub enum SarsaMode {
 
 /// The action-selection policy (spec §6.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Exploration {
     /// ε-greedy over the valid actions, ε decaying linearly per trial: ε ← max(ε − decay, min).
     EpsilonGreedy {
@@ -116,6 +120,7 @@ pub enum Exploration {
 /// merging the pattern into its first compatible node, and their combinations) are in the
 /// capacity report of `host-sim capacity-sweep`'s documentation (`host-sim/src/sweep.rs`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum CapacityPolicy {
     /// Evict the redundant: the less confident node of the closest compatible pair of
     /// committed nodes, or merge the pattern into its closest compatible node when that pair
@@ -138,6 +143,7 @@ pub enum CapacityPolicy {
 /// With the lowest-confidence eviction at capacity 64 (BQ, delayed reward, 30 runs, trials
 /// 2801-3000) a decay of 0.005 gave 52.3% success, the spec's 0.0005 64.9%, 0.00005 75.8%.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ConfidenceParams {
     /// c_0, the confidence of a newly committed node (0.5).
     pub initial: f32,
@@ -170,6 +176,7 @@ impl Default for ConfidenceParams {
 
 /// TD-FALCON's value-estimation parameters (spec §2 and §6.4).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TdParams {
     /// The TD rule (BQ-FALCON by default).
     pub rule: TdRule,
@@ -194,6 +201,7 @@ pub struct TdParams {
 
 /// R-FALCON's options (spec §5).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ReactiveParams {
     /// The contribution parameters of R-FALCON's choice: (1, 0, 0), the state channel only.
     pub contribution: [f32; 3],
@@ -221,6 +229,7 @@ impl Default for ReactiveParams {
 
 /// All parameters of a FALCON network and its agents, unvalidated. Start from a preset.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Params {
     /// α^ck, the choice parameters of Eq. (1), one per channel (0.1, 0.1, 0.1); each > 0.
     pub choice: [f32; 3],
@@ -415,6 +424,7 @@ fn name_scalar_error(e: ParamError, p: &Params) -> ParamError {
 
 /// Validated parameters: what [`Params::check`] returns and networks are built from.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Config(Params);
 
 impl Config {

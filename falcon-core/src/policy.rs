@@ -100,6 +100,7 @@ fn valid_of<S>(q: &[Option<S>]) -> ActionSet {
 
 /// The linear ε schedule of spec §6.3.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct EpsilonSchedule {
     value: f32,
     decay: f32,

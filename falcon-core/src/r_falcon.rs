@@ -20,13 +20,14 @@ use rand_core::Rng;
 
 use crate::error::{Channel, Error, InputError};
 use crate::field::{self, ActionSet, InputPolicy, Pattern};
-use crate::network::{Falcon, LearnOutcome, Winner};
+use crate::network::{Choice, Falcon, LearnOutcome, Winner};
 use crate::params::{Config, ReactiveParams};
 use crate::policy;
 use crate::scalar::Scalar;
 
 /// Whether a learning step of R-FALCON was a reward or a penalty.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Feedback {
     /// r_t > r_{t−1}: the action was learned as the one to take.
     Reward,
@@ -38,6 +39,7 @@ pub enum Feedback {
 
 /// What one R-FALCON step learned.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ReactiveReport {
     /// The action of the step.
     pub action: usize,
@@ -138,6 +140,23 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         Ok(())
     }
 
+    /// The winner of the state's competition (§5: the state with the motor field at all ones
+    /// and the feedback field at (1, 0)) and its choice value, whose action template
+    /// [`RFalcon::act`] reads; no side effect.
+    pub fn winner(&self, state: &[f32]) -> Result<Choice<S>, Error> {
+        let state = field::load::<S, STATE>(state, Channel::State, self.input_policy)?;
+        Ok(self.net.net.predict(&Self::query(state), &self.gamma, None))
+    }
+
+    /// The pattern R-FALCON predicts with for `state`.
+    fn query(state: [S; STATE]) -> Pattern<S, STATE, ACTION> {
+        Pattern {
+            state,
+            action: [S::ONE; ACTION],
+            reward: [S::ONE, S::ZERO],
+        }
+    }
+
     /// Senses `state` and chooses an action among `valid` (spec §5, Eq. 5 and the fallback).
     pub fn act<R: Rng + ?Sized>(
         &mut self,
@@ -147,12 +166,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     ) -> Result<usize, Error> {
         let state = field::load::<S, STATE>(state, Channel::State, self.input_policy)?;
         let valid = valid.check(ACTION)?;
-        let pattern = Pattern {
-            state,
-            action: [S::ONE; ACTION],
-            reward: [S::ONE, S::ZERO],
-        };
-        let choice = self.net.predict(&pattern, &self.gamma);
+        let choice = self.net.predict(&Self::query(state), &self.gamma);
         let template = match choice.winner {
             Winner::Committed(j) => self.net.categories().get(j).map(|n| n.action),
             Winner::Uncommitted => None,

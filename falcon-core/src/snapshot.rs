@@ -141,7 +141,7 @@ use crate::params::{
 };
 use crate::r_falcon::RFalcon;
 use crate::scalar::Scalar;
-use crate::td_falcon::{TdFalcon, TdStats};
+use crate::td::{TdFalcon, TdStats};
 
 /// The first four bytes of every snapshot.
 pub const MAGIC: [u8; 4] = *b"FLCN";
@@ -183,6 +183,7 @@ pub const fn max_len(state: usize, action: usize, capacity: usize) -> usize {
 
 /// What a snapshot holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum SnapshotKind {
     /// A bare [`Falcon`] network.
     Network,
@@ -228,6 +229,7 @@ impl fmt::Display for SnapshotKind {
 
 /// The number type of a saved network.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum ScalarKind {
     /// `f32`.
@@ -293,6 +295,7 @@ impl fmt::Display for ScalarKind {
 
 /// Why a snapshot could not be written or read.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum SnapshotError {
     /// The output buffer of `save` is too small.
@@ -1442,7 +1445,7 @@ mod tests {
     use super::*;
     use crate::field::{ActionSet, Pattern};
     use crate::network::LearnOutcome;
-    use crate::td_falcon::Next;
+    use crate::td::Next;
     use rand_core::{Rng, SeedableRng};
     use rand_pcg::Pcg32;
     use std::vec::Vec;

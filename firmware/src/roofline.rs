@@ -9,21 +9,53 @@
 //!
 //! The pass runs over the trained network in place: per node, the state, action and reward
 //! templates (18 + 5 + 2 = 25 weights), each against an input of the same channel, with the
-//! core's fastest min-and-sum kernel for values in `[0, 1]` ([`Scalar::unit_lanes`]: four
-//! interleaved `f32` lanes, or one exact integer sum for `I16F16`). The inputs are the last
-//! observed state, the action one-hot at 0 and the reward (0.5, 0.5), as on the host.
+//! fastest min-and-sum for values in `[0, 1]` ([`MinSum`]: four interleaved `f32` lanes, or one
+//! exact integer sum for `I16F16`, the sums falcon-core's own kernels make). The inputs are the
+//! last observed state, the action one-hot at 0 and the reward (0.5, 0.5), as on the host.
 //! [`core::hint::black_box`] keeps the compiler from hoisting work out of the repeated passes.
 //!
 //! The agent does *not* read all 25 weights of every node: an input's binary tail (the bearing's
-//! one-hot) lets it read 12 + 1 state weights and one action weight (see falcon-core's
-//! `scalar::BinaryTail`). So the roofline is the yardstick, not a lower bound on the
-//! agent's cost; the agent's ratio to it says how much beyond one pass a step costs.
+//! one-hot) lets it read 10 + 1 state weights and one action weight. So the roofline is the
+//! issue's yardstick, not a lower bound on the agent's cost; the agent's ratio to it says how
+//! much beyond one pass a step costs.
 
 use core::hint::black_box;
 
 use falcon_core::{Category, Scalar};
+use fixed::types::I16F16;
 
 use crate::meter::Meter;
+
+/// Σ min(x_i, w_i) of two vectors of values in `[0, 1]`, by the fastest exact route of the
+/// scalar (the core's kernels are private to it).
+pub trait MinSum: Scalar {
+    /// The sum.
+    fn min_sum<const K: usize>(x: &[Self; K], w: &[Self; K]) -> Self;
+}
+
+impl MinSum for f32 {
+    /// Four interleaved lanes, added as (l0 + l1) + (l2 + l3).
+    #[inline(always)]
+    fn min_sum<const K: usize>(x: &[f32; K], w: &[f32; K]) -> f32 {
+        let mut l = [0.0f32; 4];
+        for (i, (a, b)) in x.iter().zip(w).enumerate() {
+            l[i % 4] += if a < b { *a } else { *b };
+        }
+        (l[0] + l[1]) + (l[2] + l[3])
+    }
+}
+
+impl MinSum for I16F16 {
+    /// One exact integer sum (at most 2^16 per term, so no overflow), out of line.
+    #[inline(never)]
+    fn min_sum<const K: usize>(x: &[I16F16; K], w: &[I16F16; K]) -> I16F16 {
+        let sum = x
+            .iter()
+            .zip(w)
+            .fold(0i32, |s, (a, b)| s.wrapping_add(a.to_bits().min(b.to_bits())));
+        I16F16::from_bits(sum)
+    }
+}
 
 /// Passes over the network per measurement (their mean is reported).
 pub const PASSES: u32 = 16;
@@ -36,16 +68,16 @@ pub struct Roofline {
     pub node_passes: u64,
 }
 
-/// Σ min(x_i, w_i) of one channel, with the kernel for values in `[0, 1]`.
+/// Σ min(x_i, w_i) of one channel.
 #[inline(always)]
-fn channel<S: Scalar, const K: usize>(x: &[S; K], w: &[S; K]) -> S {
-    S::unit_total(S::unit_lanes(x, w))
+fn channel<S: MinSum, const K: usize>(x: &[S; K], w: &[S; K]) -> S {
+    S::min_sum(x, w)
 }
 
 /// One pass: the sum of every node's three channel overlaps into its slot of `out`, as the
 /// host's roofline writes one value per node.
 #[inline(never)]
-fn pass<S: Scalar, const STATE: usize, const ACTION: usize>(
+fn pass<S: MinSum, const STATE: usize, const ACTION: usize>(
     nodes: &[Category<S, STATE, ACTION>],
     state: &[S; STATE],
     action: &[S; ACTION],
@@ -62,7 +94,7 @@ fn pass<S: Scalar, const STATE: usize, const ACTION: usize>(
 
 /// Measures [`PASSES`] passes over `nodes` with the input `state` (values in `[0, 1]`); `out`
 /// (one slot per node, at least as many as `nodes`) receives the overlaps.
-pub fn measure<S: Scalar, const STATE: usize, const ACTION: usize>(
+pub fn measure<S: MinSum, const STATE: usize, const ACTION: usize>(
     meter: &mut Meter,
     nodes: &[Category<S, STATE, ACTION>],
     state: &[f32; STATE],

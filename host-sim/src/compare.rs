@@ -71,7 +71,7 @@ use std::path::PathBuf;
 
 use falcon_core::{
     CapacityPolicy, Category, Exploration, Feedback, InputPolicy, LearnOutcome, Next, Params,
-    Pattern, QReadout, RFalcon, SarsaMode, Scalar, TdFalcon, TdRule, Winner,
+    QReadout, RFalcon, SarsaMode, Scalar, TdFalcon, TdRule, Winner,
 };
 use minefield::{
     ACTIONS, Config as FieldConfig, Minefield, Observation, Outcome, RewardScheme, STATE_DIM, Step,
@@ -979,7 +979,6 @@ fn run_with<const CAP: usize>(spec: &LockstepSpec) -> Result<Comparison, CliErro
                 core: Box::new(RFalcon::new(&config)),
                 shadow: reference.network().clone(),
                 reference,
-                gamma: params.reactive.contribution,
                 state: Vec::new(),
             })
         }
@@ -1466,8 +1465,10 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
 
     fn query(&self, observation: &Observation, label: &str) -> Query {
         let valid = valid(observation);
-        let net = self.core.network();
-        let choices = net.predict_actions(&observation.state, valid, &net.contribution());
+        let choices = self
+            .core
+            .winners(&observation.state, valid)
+            .expect("the minefield gives valid input");
         let core_q = self
             .core
             .q_values(&observation.state, valid)
@@ -1605,7 +1606,6 @@ impl<const CAP: usize> Pair for TdPair<CAP> {
 struct ReactivePair<const CAP: usize> {
     core: Box<RFalcon<f32, STATE_DIM, ACTIONS, CAP>>,
     reference: RefReactiveAgent,
-    gamma: [f32; 3],
     /// The reference network before the current learning step.
     shadow: RefNetwork,
     /// The state at the last `act`.
@@ -1623,14 +1623,10 @@ impl<const CAP: usize> Pair for ReactivePair<CAP> {
 
     fn query(&self, observation: &Observation, label: &str) -> Query {
         let net = self.core.network();
-        let pattern = Pattern::<f32, STATE_DIM, ACTIONS>::new(
-            &observation.state,
-            &[1.0; ACTIONS],
-            &[1.0, 0.0],
-            InputPolicy::Reject,
-        )
-        .expect("the minefield gives valid input");
-        let choice = net.predict(&pattern, &self.gamma);
+        let choice = self
+            .core
+            .winner(&observation.state)
+            .expect("the minefield gives valid input");
         let core_template = match choice.winner {
             Winner::Committed(j) => *net.categories()[j].action_template(),
             Winner::Uncommitted => [1.0; ACTIONS],

@@ -618,11 +618,10 @@ fn a_loaded_agent_learns_as_it_predicts() {
         };
         let report = agent.learn(0.5, next, &mut rng).unwrap();
         assert!((0.0..=1.0).contains(&report.q_new), "{report:?}");
-        let gamma = agent.network().contribution();
         for probe in &probes {
             for c in agent
-                .network()
-                .predict_actions(probe, ActionSet::all(3), &gamma)
+                .winners(probe, ActionSet::all(3))
+                .unwrap()
                 .iter()
                 .flatten()
             {

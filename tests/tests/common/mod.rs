@@ -408,12 +408,7 @@ impl<const S: usize, const A: usize, const C: usize> TdPair<S, A, C> {
     /// Compares the value query of `state` on both sides; returns whether it had a near-tie.
     pub fn check_values(&mut self, state: &[f32], valid: u8) -> bool {
         let set = falcon_core::ActionSet::from_mask(u32::from(valid));
-        let net = self.core.network();
-        let choices = net.predict_actions(
-            state.try_into().expect("state width"),
-            set,
-            &net.contribution(),
-        );
+        let choices = self.core.winners(state, set).expect("valid input");
         let q = self.core.q_values(state, set).expect("valid input");
         let s = widen(state);
         let gamma = self.reference.params().gamma;

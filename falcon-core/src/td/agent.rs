@@ -1,10 +1,8 @@
-//! TD-FALCON: the sense-act-learn loop with temporal-difference value estimation (spec §6).
+//! The TD-FALCON agent (`docs/algorithm.md` §6): one sense-act-learn step at a time.
 //!
-//! [`TdFalcon`] wraps a [`Falcon`] network and runs Table I of the paper, one step at a time:
-//!
-//! 1. [`TdFalcon::act`] senses the state S, predicts Q(S, a) for every valid action by presenting
-//!    S with the one-hot action and the reward field at (1, 1) (§6.2), chooses an action by the
-//!    exploration policy (§6.3) and caches S, a and Q(S, a);
+//! 1. [`TdFalcon::act`] senses the state S, predicts Q(S, a) for every valid action by the
+//!    value query (S with the one-hot action and the reward field at (1, 1), §6.2), chooses an
+//!    action by the exploration policy (§6.3) and keeps S, a and Q(S, a);
 //! 2. the caller performs the action and observes the reward and what came next;
 //! 3. [`TdFalcon::learn`] computes the next-state value M, the new estimate Q_new by the TD rule
 //!    (§6.4), and presents (S, a, (Q_new, 1 − Q_new)) for learning (§6.5); a resonating node is
@@ -13,28 +11,30 @@
 //!
 //! What came next is a [`Next`]: the task went on (`Continue`), it was cut off by a step limit
 //! (`Truncated`: not an MDP terminal state, so the target bootstraps from s' as usual), or it
-//! ended in a terminal outcome: `Success` (the target; M = 1 by default, essential per §12) or
-//! `Failure` (a mine; M = 0).
+//! ended in a terminal outcome: `Success` (the target; M = the success value, 1 by default) or
+//! `Failure` (M = the failure value, 0).
 //!
 //! Q-learning takes M = max Q(s', a') over the valid next actions. SARSA takes M = Q(s', a') for
 //! the a' the policy picks at s'; in the default on-policy mode that a' is kept and returned by
-//! the next `act` (spec §11 item 4).
+//! the next `act`.
 //!
 //! Every call validates its inputs before touching anything: an `Err` leaves the agent exactly as
 //! it was.
 
 use rand_core::Rng;
 
+use super::rule::{self as td, TdUpdate};
+use super::step_cache::StepCache;
 use crate::error::{Channel, Error, InputError};
 use crate::field::{self, ActionSet, InputPolicy, Pattern};
-use crate::network::{Choice, Falcon, LearnOutcome, ValueQuery, Winner};
+use crate::network::{Choice, Falcon, LearnOutcome, Winner};
 use crate::params::{Config, Exploration, QReadout, SarsaMode, TdRule};
 use crate::policy::{self, EpsilonSchedule};
 use crate::scalar::Scalar;
-use crate::td;
 
 /// What followed the action whose outcome [`TdFalcon::learn`] learns.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Next<'a> {
     /// The trial goes on in state `state`, where the actions `valid` are possible.
     Continue {
@@ -58,6 +58,7 @@ pub enum Next<'a> {
 
 /// What one learning step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct StepReport {
     /// The action that was learned.
     pub action: usize,
@@ -75,150 +76,25 @@ pub struct StepReport {
 
 /// Counters of a TD-FALCON agent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TdStats {
     /// Learning steps.
     pub steps: u32,
     /// Completed trials.
     pub trials: u32,
-    /// Times the bounded rule's safety clamp acted (spec §6.4).
+    /// Times the bounded rule's safety clamp acted (§6.4).
     pub clamps: u32,
 }
 
-/// The cached (S, a, Q(S, a)) of the step in progress.
+/// The kept (S, a, Q(S, a)) of the step in progress.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Pending<S, const STATE: usize> {
-    state: [S; STATE],
+struct Pending<S: Scalar, const STATE: usize, const ACTION: usize> {
+    /// S and the one-hot a; `learn` writes the reward field (Q_new, 1 − Q_new) in place.
+    pattern: Pattern<S, STATE, ACTION>,
     action: usize,
     q: S,
     /// The winner of the value query for (state, action): the learning search's first candidate.
     winner: Option<Choice<S>>,
-}
-
-/// The state overlaps |s ∧ w_j^c1| and state terms of every committed node (see
-/// [`Falcon::state_terms`]), and the value query of the state, kept between the calls of a step.
-///
-/// A TD-FALCON step needs the overlaps of the next state s' with every state template three
-/// times: for the TD target's next-state predictions, for the next step's predictions (same
-/// state), and for that step's learning search. The network changes in at most one node per
-/// learning presentation, so the agent computes them once, refreshes the changed nodes after
-/// learning, and reads no state template twice. Two buffers: the values of the current state
-/// and, during `learn`, those of the next one; 16 bytes per node for `f32` and `I16F16`.
-///
-/// The value query of s' (the best node per action, [`ValueQuery`]) is kept as well and
-/// brought up to date for the changed nodes, so the next step's `act` at s' makes no pass over
-/// the nodes at all.
-#[derive(Debug, Clone)]
-struct OverlapCache<S, const STATE: usize, const ACTION: usize, const CAP: usize> {
-    overlaps: [[S; CAP]; 2],
-    terms: [[S; CAP]; 2],
-    current: usize,
-    state: Option<[S; STATE]>,
-    /// The value query of the state in `state` (with the current buffer), or of the next state
-    /// (with the spare buffer) between `fill_spare` and `promote` (`query_is_spare`).
-    query: Option<ValueQuery<S, ACTION>>,
-    query_is_spare: bool,
-}
-
-impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
-    OverlapCache<S, STATE, ACTION, CAP>
-{
-    #[inline(always)]
-    fn new() -> Self {
-        Self {
-            overlaps: [[S::ZERO; CAP]; 2],
-            terms: [[S::ZERO; CAP]; 2],
-            current: 0,
-            state: None,
-            query: None,
-            query_is_spare: false,
-        }
-    }
-
-    /// The overlaps and terms of `state`, if they are the cached ones.
-    fn of(&self, state: &[S; STATE]) -> Option<(&[S], &[S])> {
-        (self.state.as_ref() == Some(state)).then(|| {
-            (
-                &self.overlaps[self.current][..],
-                &self.terms[self.current][..],
-            )
-        })
-    }
-
-    /// The value query of `state`, if it is the cached one.
-    fn query_of(&self, state: &[S; STATE]) -> Option<&ValueQuery<S, ACTION>> {
-        self.query
-            .as_ref()
-            .filter(|_| !self.query_is_spare && self.state.as_ref() == Some(state))
-    }
-
-    /// Computes the values of `state` into buffer `b`, and its value query.
-    fn fill_buffer(&mut self, b: usize, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
-        self.query_is_spare = b != self.current;
-        match (self.overlaps.get_mut(b), self.terms.get_mut(b)) {
-            (Some(o), Some(t)) if net.caches_queries() => {
-                // Written over in place (the pass initialises it).
-                let query = self.query.get_or_insert_with(|| ValueQuery::new(S::ZERO));
-                net.state_terms_and_query(state, o, t, query);
-            }
-            (Some(o), Some(t)) => {
-                self.query = None;
-                net.state_terms(state, o, t);
-            }
-            _ => self.query = None,
-        }
-    }
-
-    /// Computes the values of `state` into the current buffer.
-    fn fill(&mut self, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
-        self.fill_buffer(self.current, net, state);
-        self.state = Some(*state);
-    }
-
-    /// Computes the values of the next state into the spare buffer.
-    fn fill_spare(&mut self, net: &Falcon<S, STATE, ACTION, CAP>, state: &[S; STATE]) {
-        self.fill_buffer(1 - self.current, net, state);
-    }
-
-    /// The spare buffer's terms.
-    fn spare_terms(&self) -> &[S] {
-        &self.terms[1 - self.current]
-    }
-
-    /// After learning: refreshes the changed nodes in the spare buffer and the value query,
-    /// and makes the spare buffer current.
-    fn promote(
-        &mut self,
-        net: &Falcon<S, STATE, ACTION, CAP>,
-        state: &[S; STATE],
-        changed: impl Iterator<Item = usize> + Clone,
-    ) {
-        let spare = 1 - self.current;
-        for j in changed.clone() {
-            let (o, t) = net.state_term(j, state);
-            if let (Some(os), Some(ts)) = (
-                self.overlaps[spare].get_mut(j),
-                self.terms[spare].get_mut(j),
-            ) {
-                *os = o;
-                *ts = t;
-            }
-        }
-        match &mut self.query {
-            Some(query) if self.query_is_spare => {
-                net.refresh_query(query, &self.terms[spare], changed)
-            }
-            _ => self.query = None,
-        }
-        self.query_is_spare = false;
-        self.current = spare;
-        self.state = Some(*state);
-    }
-
-    /// Forgets everything.
-    fn clear(&mut self) {
-        self.state = None;
-        self.query = None;
-    }
 }
 
 /// TD parameters converted to the scalar.
@@ -255,15 +131,15 @@ struct TdConsts<S> {
 /// ```
 #[derive(Debug, Clone)]
 pub struct TdFalcon<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize> {
-    net: Falcon<S, STATE, ACTION, CAP>,
+    falcon: Falcon<S, STATE, ACTION, CAP>,
     td: TdConsts<S>,
     exploration: Exploration,
     epsilon: EpsilonSchedule,
     input_policy: InputPolicy,
-    pending: Option<Pending<S, STATE>>,
+    pending: Option<Pending<S, STATE, ACTION>>,
     next_action: Option<usize>,
     stats: TdStats,
-    cache: OverlapCache<S, STATE, ACTION, CAP>,
+    cache: StepCache<S, STATE, ACTION, CAP>,
 }
 
 impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
@@ -275,7 +151,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let p = config.params();
         let t = &p.td;
         Self {
-            net: Falcon::new(config),
+            falcon: Falcon::new(config),
             td: TdConsts {
                 rule: t.rule,
                 readout: t.readout,
@@ -293,13 +169,13 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             pending: None,
             next_action: None,
             stats: TdStats::default(),
-            cache: OverlapCache::new(),
+            cache: StepCache::new(),
         }
     }
 
     /// The network.
     pub fn network(&self) -> &Falcon<S, STATE, ACTION, CAP> {
-        &self.net
+        &self.falcon
     }
 
     /// The current exploration rate ε (0 unless the policy is ε-greedy).
@@ -322,13 +198,13 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     #[cfg(feature = "serde")]
     pub(crate) fn from_parts(
         config: &Config,
-        net: Falcon<S, STATE, ACTION, CAP>,
+        falcon: Falcon<S, STATE, ACTION, CAP>,
         epsilon: f32,
         stats: TdStats,
         next_action: Option<usize>,
     ) -> Self {
         let mut agent = Self::new(config);
-        agent.net = net;
+        agent.falcon = falcon;
         agent.epsilon.set(epsilon);
         agent.stats = stats;
         agent.next_action = next_action.filter(|&a| a < ACTION);
@@ -340,7 +216,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// `f32` (exact for `f32`; the rounded values for fixed point).
     #[cfg(feature = "serde")]
     pub(crate) fn export_params(&self, p: &mut crate::params::Params) {
-        self.net.export_params(p);
+        self.falcon.export_params(p);
         let t = &self.td;
         p.td = crate::params::TdParams {
             rule: t.rule,
@@ -366,12 +242,24 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         let state = self.load_state(state)?;
         let valid = valid.check(ACTION)?;
         Ok(self
-            .predict_q(&state, valid, None)
+            .q_of(&self.choices(&state, valid))
             .map(|q| q.map(S::to_f32)))
     }
 
+    /// The value query's winner and its choice value for every action in `valid` (`None` for
+    /// the others), from which [`TdFalcon::q_values`] reads Q; no side effect.
+    pub fn winners(
+        &self,
+        state: &[f32],
+        valid: ActionSet,
+    ) -> Result<[Option<Choice<S>>; ACTION], Error> {
+        let state = self.load_state(state)?;
+        Ok(self.choices(&state, valid.check(ACTION)?))
+    }
+
     /// Senses `state`, chooses an action among `valid` by the exploration policy (or takes the
-    /// SARSA action chosen at the previous step) and caches (S, a, Q(S, a)) for [`TdFalcon::learn`].
+    /// SARSA action chosen at the previous step) and keeps (S, a, Q(S, a)) for
+    /// [`TdFalcon::learn`].
     pub fn act<R: Rng + ?Sized>(
         &mut self,
         state: &[f32],
@@ -380,13 +268,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     ) -> Result<usize, Error> {
         let state = self.load_state(state)?;
         let valid = valid.check(ACTION)?;
-        if self.cache.of(&state).is_none() {
-            self.cache.fill(&self.net, &state);
-        }
-        let choices = match self.cache.query_of(&state) {
-            Some(query) => query.finish(valid),
-            None => self.choices(&state, valid, self.cache.of(&state).map(|(_, t)| t)),
-        };
+        let choices = self.query(&state, valid, false);
         let q = self.q_of(&choices);
         let action = match self.next_action.take().filter(|&a| valid.contains(a)) {
             Some(a) => a,
@@ -398,7 +280,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             .flatten()
             .unwrap_or(self.td.initial_q);
         self.pending = Some(Pending {
-            state,
+            pattern: Pattern {
+                state,
+                action: field::one_hot(action),
+                reward: [S::ZERO; 2],
+            },
             action,
             q: q_sa,
             winner: choices.get(action).copied().flatten(),
@@ -415,19 +301,22 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         rng: &mut R,
     ) -> Result<usize, Error> {
         let state = self.load_state(state)?;
-        let q = self.predict_q(&state, valid.check(ACTION)?, None);
+        let q = self.q_of(&self.choices(&state, valid.check(ACTION)?));
         policy::greedy(&q, rng).ok_or(Error::Input(InputError::InvalidActionSet))
     }
 
     /// Learns the outcome of the action chosen by the last [`TdFalcon::act`]: reward `reward` in
-    /// `[0, 1]` and what came next (spec §6.6 steps 4-5).
+    /// `[0, 1]` and what came next (§6.6).
     pub fn learn<R: Rng + ?Sized>(
         &mut self,
         reward: f32,
         next: Next<'_>,
         rng: &mut R,
     ) -> Result<StepReport, Error> {
-        let pending = self.pending.ok_or(Error::NoPendingAction)?;
+        let (action, q) = match &self.pending {
+            Some(p) => (p.action, p.q),
+            None => return Err(Error::NoPendingAction),
+        };
         let [r, _] = field::load_reward::<S>(reward, self.input_policy)?;
         let (m, next_state) = match next {
             Next::Success => (self.td.success_value, None),
@@ -440,49 +329,34 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
             }
         };
         let update = if self.td.immediate_reward_as_q {
-            td::TdUpdate {
+            TdUpdate {
                 q_new: r,
-                td_error: r.sat_sub(pending.q),
+                td_error: r.sat_sub(q),
                 clamped: false,
             }
         } else {
             td::update(
                 self.td.rule,
-                pending.q,
+                q,
                 r,
                 m,
                 self.td.learning_rate,
                 self.td.discount,
             )
         };
-        let pattern = Pattern {
-            state: pending.state,
-            action: field::one_hot(pending.action),
-            reward: field::reward_vector(update.q_new),
-        };
-        let gamma = self.net.contribution();
-        let outcome = match self.cache.of(&pending.state) {
-            Some((o, t)) => self
-                .net
-                .learn_with_state_terms(&pattern, &gamma, o, t, pending.winner),
-            None => self.net.learn(&pattern, &gamma),
-        };
-        match next_state {
-            Some(s) => self.cache.promote(&self.net, &s, outcome.changed_nodes()),
-            None => self.cache.clear(),
-        }
+        let outcome = self.learn_pending(update.q_new, next_state.is_some())?;
         if let LearnOutcome::Resonated { index } = outcome {
-            self.net.reinforce(index);
+            self.falcon.reinforce(index);
         }
-        self.net.end_step();
+        self.falcon.end_step();
         self.pending = None;
         self.stats.steps = self.stats.steps.saturating_add(1);
         if update.clamped {
             self.stats.clamps = self.stats.clamps.saturating_add(1);
         }
         Ok(StepReport {
-            action: pending.action,
-            q: pending.q.to_f32(),
+            action,
+            q: q.to_f32(),
             q_new: update.q_new.to_f32(),
             td_error: update.td_error.to_f32(),
             clamped: update.clamped,
@@ -490,7 +364,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         })
     }
 
-    /// Ends a trial: decays ε (spec §6.3) and forgets any pending SARSA action.
+    /// Ends a trial: decays ε (§6.3) and forgets any pending SARSA action.
     pub fn end_trial(&mut self) {
         self.epsilon.decay();
         self.pending = None;
@@ -503,38 +377,59 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         field::load(state, Channel::State, self.input_policy)
     }
 
-    /// Q(s, a) for the valid actions (spec §6.2), from cached state terms if given.
-    fn predict_q(
-        &self,
+    /// The value query's winner for every valid action at `state`, from the current state
+    /// pass (or, with `next`, the other one), which is computed unless it holds `state`.
+    fn query(
+        &mut self,
         state: &[S; STATE],
         valid: ActionSet,
-        terms: Option<&[S]>,
-    ) -> [Option<S>; ACTION] {
-        self.q_of(&self.choices(state, valid, terms))
-    }
-
-    /// The value query's winner for every valid action.
-    fn choices(
-        &self,
-        state: &[S; STATE],
-        valid: ActionSet,
-        terms: Option<&[S]>,
+        next: bool,
     ) -> [Option<Choice<S>>; ACTION] {
-        let gamma = self.net.contribution();
-        match terms {
-            Some(t) => self
-                .net
-                .predict_actions_with_state_terms(state, t, valid, &gamma),
-            None => self.net.predict_actions(state, valid, &gamma),
+        let net = &self.falcon.net;
+        let (current, other) = self.cache.split(&mut self.falcon.pass);
+        let pass = if next { other } else { current };
+        if next || !pass.is_for(state) {
+            pass.fill(net, state);
         }
+        if let Some(query) = pass.query(net) {
+            return query.finish(valid);
+        }
+        let gamma = net.params.contribution;
+        net.predict_actions(state, valid, &gamma, pass.values_for(state))
     }
 
-    /// The Q values read from the winners (spec §6.2, Eq. 7).
+    /// Learns the pending pattern with the reward field (Q_new, 1 − Q_new) by the current pass,
+    /// and moves on to the next state's pass if the trial `continues`.
+    fn learn_pending(&mut self, q_new: S, continues: bool) -> Result<LearnOutcome, Error> {
+        let pending = self.pending.as_mut().ok_or(Error::NoPendingAction)?;
+        pending.pattern.reward = field::reward_vector(q_new);
+        let gamma = self.falcon.net.params.contribution;
+        let (current, other) = self.cache.split(&mut self.falcon.pass);
+        let known = current.values_for(&pending.pattern.state);
+        let outcome = self
+            .falcon
+            .net
+            .learn(&pending.pattern, &gamma, known, pending.winner);
+        current.invalidate();
+        if continues {
+            other.refresh(&self.falcon.net, outcome.changed_nodes(), true);
+            self.cache.advance();
+        }
+        Ok(outcome)
+    }
+
+    /// The value query's winner for every valid action at `state`, without side effects.
+    fn choices(&self, state: &[S; STATE], valid: ActionSet) -> [Option<Choice<S>>; ACTION] {
+        let gamma = self.falcon.contribution();
+        self.falcon.net.predict_actions(state, valid, &gamma, None)
+    }
+
+    /// The Q values read from the winners (§6.2, Eq. 7).
     fn q_of(&self, choices: &[Option<Choice<S>>; ACTION]) -> [Option<S>; ACTION] {
         choices.map(|choice| {
             choice.map(|c| {
                 let template = match c.winner {
-                    Winner::Committed(j) => self.net.categories().get(j).map(|n| &n.reward),
+                    Winner::Committed(j) => self.falcon.categories().get(j).map(|n| &n.reward),
                     Winner::Uncommitted => None,
                 };
                 td::readout(self.td.readout, template, self.td.initial_q)
@@ -556,16 +451,8 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         continues: bool,
         rng: &mut R,
     ) -> S {
-        self.cache.fill_spare(&self.net, state);
-        let q = match self
-            .cache
-            .query
-            .as_ref()
-            .filter(|_| self.cache.query_is_spare)
-        {
-            Some(query) => self.q_of(&query.finish(valid)),
-            None => self.predict_q(state, valid, Some(self.cache.spare_terms())),
-        };
+        let choices = self.query(state, valid, true);
+        let q = self.q_of(&choices);
         if !self.td.rule.is_sarsa() {
             return q
                 .iter()
@@ -709,8 +596,12 @@ mod tests {
                 rewritten += 1;
             }
             let gamma = a.network().contribution();
-            let fresh = a.network().predict_actions(&s2, ActionSet::all(3), &gamma);
-            if let Some(q) = a.cache.query_of(&s2) {
+            let fresh = a
+                .network()
+                .net
+                .predict_actions(&s2, ActionSet::all(3), &gamma, None);
+            let (current, _) = a.cache.split(&mut a.falcon.pass);
+            if let Some(q) = current.kept_query().filter(|_| current.is_for(&s2)) {
                 kept += 1;
                 assert_eq!(
                     q.finish(ActionSet::all(3)),
