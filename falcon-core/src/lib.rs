@@ -121,5 +121,5 @@ pub use params::{
 pub use r_falcon::{Feedback, RFalcon, ReactiveReport};
 pub use scalar::Scalar;
 #[cfg(feature = "serde")]
-pub use snapshot::{SnapshotError, SnapshotInfo, SnapshotKind};
+pub use snapshot::{Snapshot, SnapshotError, SnapshotInfo, SnapshotKind};
 pub use td::{Next, StepReport, TdFalcon, TdStats};

@@ -24,7 +24,7 @@
 
 use arbitrary::Arbitrary;
 use falcon_core::{
-    ActionSet, Config, Falcon, LearnOutcome, Next, Params, Pattern, Scalar, TdFalcon,
+    ActionSet, Choice, Config, Falcon, LearnOutcome, Next, Params, Pattern, Scalar, TdFalcon,
 };
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
@@ -337,19 +337,37 @@ fn one_hot(a: usize) -> [f32; ACTION] {
     v
 }
 
+/// The value-query winners of both networks for one state.
+type Winners = (
+    [Option<Choice<f32>>; ACTION],
+    [Option<Choice<Fixed>>; ACTION],
+);
+
+/// The value-query winners of two networks for `state`.
+fn network_winners<const C: usize>(
+    f: &mut Falcon<f32, STATE, ACTION, C>,
+    x: &mut Falcon<Fixed, STATE, ACTION, C>,
+    state: &[f32; STATE],
+    valid: ActionSet,
+) -> Winners {
+    let pf = grid_pattern::<f32, STATE, ACTION>(state, &[0.0; ACTION], &[1.0, 1.0]);
+    let px = grid_pattern::<Fixed, STATE, ACTION>(state, &[0.0; ACTION], &[1.0, 1.0]);
+    let (gf, gx) = (f.contribution(), x.contribution());
+    (
+        f.predict_actions(pf.state(), valid, &gf),
+        x.predict_actions(px.state(), valid, &gx),
+    )
+}
+
 /// Checks the value-query winners of both networks for `state`; `false` at an explained
 /// near-tie (stop comparing), a panic at an unexplained difference.
 fn value_query_in_sync<const C: usize>(
     f: &Falcon<f32, STATE, ACTION, C>,
-    x: &Falcon<Fixed, STATE, ACTION, C>,
+    (wf, wx): Winners,
     params: &Params,
     state: &[f32; STATE],
     valid: ActionSet,
 ) -> bool {
-    let pf = grid_pattern::<f32, STATE, ACTION>(state, &[0.0; ACTION], &[1.0, 1.0]);
-    let px = grid_pattern::<Fixed, STATE, ACTION>(state, &[0.0; ACTION], &[1.0, 1.0]);
-    let wf = f.predict_actions(pf.state(), valid, &f.contribution());
-    let wx = x.predict_actions(px.state(), valid, &x.contribution());
     for a in valid.iter() {
         let (Some(cf), Some(cx)) = (wf[a], wx[a]) else {
             panic!("no winner for a valid action");
@@ -444,7 +462,8 @@ pub fn run_network(config: &Config, ops: &[NetOp]) {
                 } else {
                     ActionSet::all(ACTION)
                 };
-                if !value_query_in_sync(&f, &x, params, &s.0, valid) {
+                let w = network_winners(&mut f, &mut x, &s.0, valid);
+                if !value_query_in_sync(&f, w, params, &s.0, valid) {
                     return;
                 }
             }
@@ -528,7 +547,11 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
         };
         let q_tol = reward_diff + DELTA + F32_SLACK;
         // The value query: same winners (or a near-tie), Q within tolerance.
-        if !value_query_in_sync(f.network(), x.network(), params, &s.0, valid) {
+        let w = (
+            f.winners(&s.0, valid).expect("valid input"),
+            x.winners(&s.0, valid).expect("valid input"),
+        );
+        if !value_query_in_sync(f.network(), w, params, &s.0, valid) {
             return;
         }
         let qf = f.q_values(&s.0, valid).unwrap();
@@ -562,7 +585,11 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
                 } else {
                     ActionSet::all(ACTION)
                 };
-                if !value_query_in_sync(f.network(), x.network(), params, &s2.0, v) {
+                let w = (
+                    f.winners(&s2.0, v).expect("valid input"),
+                    x.winners(&s2.0, v).expect("valid input"),
+                );
+                if !value_query_in_sync(f.network(), w, params, &s2.0, v) {
                     return;
                 }
                 (Some(s2.0), v)

@@ -9,6 +9,7 @@
 //! private field, the pending step and the overlap cache included) and the same snapshot bytes.
 
 use arbitrary::Arbitrary;
+use falcon_core::Snapshot;
 use falcon_core::{
     ActionSet, Channel, Config, Error, Falcon, InputError, InputPolicy, LearnOutcome, Next,
     Pattern, RFalcon, Scalar, SnapshotError, TdFalcon,

@@ -2,6 +2,7 @@
 //! CRC, so that mutations reach the body checks instead of stopping at the CRC) and the checks
 //! on whatever decodes.
 
+use falcon_core::Snapshot;
 use falcon_core::snapshot::{self, SnapshotInfo, SnapshotKind};
 use falcon_core::{ActionSet, Falcon, Next, RFalcon, Scalar, TdFalcon};
 use rand_core::SeedableRng;
@@ -64,13 +65,13 @@ pub fn reseal(bytes: &[u8]) -> Option<Vec<u8>> {
 
 /// Checks an object that loaded from untrusted bytes: the invariants, a save-load-save round
 /// trip to the same bytes, agreement with `inspect`, and one learning step.
-pub trait Decoded: Sized {
+pub trait Decoded: Snapshot {
     /// What the snapshot must hold.
     const KIND: SnapshotKind;
-    /// Loads.
-    fn load(bytes: &[u8]) -> Result<Self, falcon_core::SnapshotError>;
     /// Saves.
-    fn save_vec(&self) -> Result<Vec<u8>, falcon_core::SnapshotError>;
+    fn save_vec(&self) -> Result<Vec<u8>, falcon_core::SnapshotError> {
+        save_into(Self::MAX_SNAPSHOT_LEN, |b| self.save(b).map(|s| s.len()))
+    }
     /// The invariants, and the agreement with `info`.
     fn check(&self, info: &SnapshotInfo);
     /// One step of learning, with the invariants after it.
@@ -102,12 +103,6 @@ fn check_info<S: Scalar, const ST: usize, const AC: usize, const CAP: usize>(
 
 impl<S: Scalar, const CAP: usize> Decoded for Falcon<S, 4, 3, CAP> {
     const KIND: SnapshotKind = SnapshotKind::Network;
-    fn load(bytes: &[u8]) -> Result<Self, falcon_core::SnapshotError> {
-        Falcon::load(bytes)
-    }
-    fn save_vec(&self) -> Result<Vec<u8>, falcon_core::SnapshotError> {
-        save_into(Self::MAX_SNAPSHOT_LEN, |b| self.save(b).map(|s| s.len()))
-    }
     fn check(&self, info: &SnapshotInfo) {
         check_info(self, info);
     }
@@ -129,12 +124,6 @@ impl<S: Scalar, const CAP: usize> Decoded for Falcon<S, 4, 3, CAP> {
 
 impl<S: Scalar, const CAP: usize> Decoded for TdFalcon<S, 4, 3, CAP> {
     const KIND: SnapshotKind = SnapshotKind::TdFalcon;
-    fn load(bytes: &[u8]) -> Result<Self, falcon_core::SnapshotError> {
-        TdFalcon::load(bytes)
-    }
-    fn save_vec(&self) -> Result<Vec<u8>, falcon_core::SnapshotError> {
-        save_into(Self::MAX_SNAPSHOT_LEN, |b| self.save(b).map(|s| s.len()))
-    }
     fn check(&self, info: &SnapshotInfo) {
         check_info(self.network(), info);
         check_unit("epsilon", self.epsilon());
@@ -173,12 +162,6 @@ impl<S: Scalar, const CAP: usize> Decoded for TdFalcon<S, 4, 3, CAP> {
 
 impl<S: Scalar, const CAP: usize> Decoded for RFalcon<S, 4, 3, CAP> {
     const KIND: SnapshotKind = SnapshotKind::RFalcon;
-    fn load(bytes: &[u8]) -> Result<Self, falcon_core::SnapshotError> {
-        RFalcon::load(bytes)
-    }
-    fn save_vec(&self) -> Result<Vec<u8>, falcon_core::SnapshotError> {
-        save_into(Self::MAX_SNAPSHOT_LEN, |b| self.save(b).map(|s| s.len()))
-    }
     fn check(&self, info: &SnapshotInfo) {
         check_info(self.network(), info);
         check_unit("previous reward", self.previous_reward());

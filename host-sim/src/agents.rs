@@ -5,6 +5,7 @@
 //! menu of compiled capacities ([`CAPACITIES`]); [`build`] turns an [`AgentSpec`] into a boxed
 //! learner of the right type.
 
+use falcon_core::Snapshot;
 use falcon_core::{
     ActionSet, Config, Falcon, LearnOutcome, Next, Params, RFalcon, Scalar, TdFalcon, TdRule,
 };

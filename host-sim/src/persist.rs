@@ -20,6 +20,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use falcon_core::Snapshot;
 use falcon_core::snapshot::{self, ScalarKind, SnapshotInfo, SnapshotKind};
 use falcon_core::{Exploration, Params, RFalcon, Scalar, TdFalcon, TdRule, TdStats};
 use fixed::types::I16F16;

@@ -6,6 +6,7 @@
 //!
 //! Also the regressions found by the fuzz targets (`fuzz/`).
 
+use falcon_core::Snapshot;
 use falcon_core::{
     ActionSet, Channel, Error, Exploration, Falcon, InputError, InputPolicy, Next, ParamError,
     Params, Pattern, RFalcon, Scalar, TdFalcon, TdRule,
