@@ -98,27 +98,9 @@ pub enum Exploration {
 /// experiments) behaves the same under every policy. The policies are described in the
 /// [`crate::network`] module docs.
 ///
-/// # Why the default is not the spec's lowest-confidence eviction
-///
-/// With delayed reward an unconstrained TD-FALCON network grows to 660-980 nodes in 3000 trials
-/// (spec §12). Capped at 64 or 128 nodes, the lowest-confidence eviction of spec §8 loses much
-/// of what it learned (BQ-FALCON, delayed reward, 10 runs x 3 seeds, `f32`, success in trials
-/// 2801-3000: 64.9% at capacity 64, 80.6% at 128, against 96% unconstrained). What it evicts
-/// are mostly the nodes of high value a success has just created: new nodes start at
-/// confidence c_0 = 0.5, below the nodes reinforced by many resonances, and a point node
-/// rarely wins the competition against the general boxes around it, so it is not reinforced
-/// before the next eviction takes it (70% of the evicted nodes never resonated once). The
-/// knowledge of how to reach the target never settles.
-///
-/// [`CapacityPolicy::EvictRedundant`] instead gives up the knowledge that is coded twice: it
-/// evicts one node of the closest compatible pair (same action, values within the reward
-/// vigilance, the largest state overlap), whose twin still covers nearly the same states, or
-/// merges the pattern into its closest compatible node when that loses nothing of the pattern's
-/// value. Measured with the same protocol: 90.9% at capacity 64 and 95.0% at 128 (`f32`),
-/// 91.3% and 94.5% (`I16F16`). The other variants measured (least recently used, other
-/// confidence decays, protection of young nodes, merging the closest pair by fuzzy AND,
-/// merging the pattern into its first compatible node, and their combinations) are in the
-/// capacity report of `host-sim capacity-sweep`'s documentation (`host-sim/src/sweep.rs`).
+/// The default gives up knowledge that is coded twice rather than the least confident node of
+/// the original algorithm; `docs/capacity.md` has the measurements behind the choice and the
+/// other variants tried.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum CapacityPolicy {
@@ -139,9 +121,8 @@ pub enum CapacityPolicy {
 ///
 /// Confidence decides which node [`CapacityPolicy::EvictLowestConfidence`] evicts and, under
 /// [`CapacityPolicy::EvictRedundant`], which node of the closest pair goes. It has no other
-/// effect on a TD-FALCON network, so these values change nothing while the network is not full.
-/// With the lowest-confidence eviction at capacity 64 (BQ, delayed reward, 30 runs, trials
-/// 2801-3000) a decay of 0.005 gave 52.3% success, the spec's 0.0005 64.9%, 0.00005 75.8%.
+/// effect on a TD-FALCON network, so these values change nothing while the network is not full
+/// (`docs/capacity.md` measures other decays).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ConfidenceParams {
@@ -307,7 +288,8 @@ impl Params {
         p
     }
 
-    /// Immediate reward with the paper's printed discount 0.1 (BQ/BS reach only ~50%, spec §12).
+    /// Immediate reward with the paper's printed discount 0.1 (with it the bounded rules stall
+    /// around 50% success; `docs/algorithm.md` §2 discusses the value).
     pub const fn paper_immediate_reward() -> Self {
         let mut p = Self::delayed_reward();
         p.td.discount = 0.1;

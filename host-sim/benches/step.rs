@@ -1,15 +1,17 @@
 //! Criterion benchmarks of the core's step against the network size (16 to 1024 committed
 //! nodes, grown by real minefield learning), for `f32` and `I16F16`, with prediction (the value
 //! query of every valid action), learning alone (the TD update and the learning search after an
-//! action) and a whole sense-act-learn step measured separately.
+//! action) and a whole sense-act-learn step measured separately; beside them, a bare network's
+//! `predict_actions` followed by `learn` of the same state (the network keeps the state pass
+//! between the two, as the agent does).
 //!
 //! `cargo bench -p host-sim --bench step`. Timings on a shared 2-core machine are noisy; the
 //! CI budget uses instruction counts instead (`.ci/budget.sh`).
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use falcon_core::Scalar;
+use falcon_core::{Falcon, InputPolicy, Pattern, Scalar, Winner};
 use fixed::types::I16F16;
-use host_sim::bench::{World, core_act, core_learn, core_step, grow};
+use host_sim::bench::{MAX_NODES, World, core_act, core_learn, core_step, grow};
 use std::hint::black_box;
 
 const SIZES: [usize; 4] = [16, 64, 256, 1024];
@@ -34,6 +36,22 @@ fn bench_scalar<S: Scalar>(c: &mut Criterion, name: &str) {
                 BatchSize::PerIteration,
             )
         });
+        let net: Falcon<S, 18, 5, MAX_NODES> = agent.network().clone();
+        let (state, valid) = (*world.state(), world.valid());
+        group.bench_function(format!("network-predict-learn/{nodes}"), |b| {
+            b.iter_batched_ref(
+                || {
+                    // The network keeps the pass of the last state it saw: move it to another
+                    // state, so that the timed step computes its own, as a device's would.
+                    let mut n = net.clone();
+                    let elsewhere = [S::from_f32(0.5); 18];
+                    n.predict_actions(&elsewhere, valid, &n.contribution());
+                    n
+                },
+                |n| predict_learn(n, &state, valid),
+                BatchSize::PerIteration,
+            )
+        });
         group.bench_function(format!("sense-act-learn/{nodes}"), |b| {
             b.iter_batched_ref(
                 || (agent.clone(), world.clone()),
@@ -43,6 +61,35 @@ fn bench_scalar<S: Scalar>(c: &mut Criterion, name: &str) {
         });
     }
     group.finish();
+}
+
+/// A bare network's step: the value query of `state`, the action of the best first-component
+/// Q (lowest index on ties), and the learning presentation of that action with a Q a little
+/// above it.
+fn predict_learn<S: Scalar>(
+    net: &mut Falcon<S, 18, 5, MAX_NODES>,
+    state: &[f32; 18],
+    valid: falcon_core::ActionSet,
+) {
+    let s = state.map(S::from_f32);
+    let gamma = net.contribution();
+    let choices = net.predict_actions(&s, valid, &gamma);
+    let mut best = (f32::MIN, 0);
+    for a in valid.iter() {
+        let q = match choices[a].map(|c| c.winner) {
+            Some(Winner::Committed(j)) => net.categories()[j].reward_template()[0].to_f32(),
+            _ => 0.5,
+        };
+        if q > best.0 {
+            best = (q, a);
+        }
+    }
+    let (q, a) = best;
+    let mut action = [0.0; 5];
+    action[a] = 1.0;
+    let q = (q + 0.05).min(1.0);
+    let p = Pattern::new(state, &action, &[q, 1.0 - q], InputPolicy::Reject).expect("valid input");
+    black_box(net.learn(&p, &gamma));
 }
 
 fn benches(c: &mut Criterion) {

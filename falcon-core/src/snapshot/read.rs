@@ -259,8 +259,7 @@ impl Parsed<'_> {
         if net.len() == self.info.nodes {
             // Parameters valid as `f32` can round to invalid ones in `S` (I16F16: a choice
             // parameter or learning rate below 2⁻¹⁷ becomes 0). `save` refuses such a network,
-            // so `load` does too, rather than build one that runs with them (found by the
-            // `snapshot_decode` fuzz target).
+            // so `load` does too, rather than build one that runs with them.
             Parts::of(&net).check()?;
             Ok(net)
         } else {

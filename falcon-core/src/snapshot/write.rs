@@ -173,7 +173,7 @@ impl<'a, T: Saved> Parts<'a, T> {
         out.put(&FORMAT_VERSION)?;
         out.put(&to_u32(body))?;
         self.body(&mut out)?;
-        let crc = out.crc.finish();
+        let crc = core::mem::replace(&mut out.crc, Crc32::new()).finish();
         out.put(&crc.to_le_bytes())?;
         Ok(out.len)
     }
