@@ -153,14 +153,6 @@ impl Scalar for I16F16 {
         self.to_num()
     }
     #[inline]
-    fn fuzzy_and(self, other: Self) -> Self {
-        if other < self { other } else { self }
-    }
-    #[inline]
-    fn max_of(self, other: Self) -> Self {
-        if other > self { other } else { self }
-    }
-    #[inline]
     fn sat_add(self, other: Self) -> Self {
         self.saturating_add(other)
     }

@@ -85,10 +85,16 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + Kernel {
     /// Converts to `f32` (exact for `f32`, the nearest value otherwise).
     fn to_f32(self) -> f32;
 
-    /// The fuzzy AND: the smaller of two values.
-    fn fuzzy_and(self, other: Self) -> Self;
-    /// The larger of two values.
-    fn max_of(self, other: Self) -> Self;
+    /// The fuzzy AND: the smaller of two values (`self` when they compare equal).
+    #[inline]
+    fn fuzzy_and(self, other: Self) -> Self {
+        if other < self { other } else { self }
+    }
+    /// The larger of two values (`self` when they compare equal).
+    #[inline]
+    fn max_of(self, other: Self) -> Self {
+        if other > self { other } else { self }
+    }
     /// Saturating addition.
     fn sat_add(self, other: Self) -> Self;
     /// Saturating subtraction.
@@ -157,14 +163,6 @@ impl Scalar for f32 {
     #[inline]
     fn to_f32(self) -> f32 {
         self
-    }
-    #[inline]
-    fn fuzzy_and(self, other: Self) -> Self {
-        if other < self { other } else { self }
-    }
-    #[inline]
-    fn max_of(self, other: Self) -> Self {
-        if other > self { other } else { self }
     }
     #[inline]
     fn sat_add(self, other: Self) -> Self {
