@@ -1,10 +1,10 @@
-//! Category nodes of the F2 field (spec §1, §3, §8).
+//! Category nodes of the F2 field (§1, §3, §8).
 //!
 //! A committed category node `j` holds one *template* (weight vector) per channel, w_j^c1 (state),
-//! w_j^c2 (action) and w_j^c3 (reward), plus the bookkeeping of spec §8: its confidence c_j and
+//! w_j^c2 (action) and w_j^c3 (reward), plus the bookkeeping of §8: its confidence c_j and
 //! the step at which a learning presentation last selected it.
 //!
-//! The uncommitted node is not stored: its templates are all ones by definition (spec §3), so
+//! The uncommitted node is not stored: its templates are all ones by definition (§3), so
 //! the network computes its choice and match values in closed form. This is what keeps "exactly
 //! one uncommitted node at all times" true by construction, and the RAM at what the committed
 //! templates need.
@@ -104,12 +104,12 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTI
     }
 
     /// The reward template w^c3. With β = 1 it is (min Q, 1 − max Q) of the Q values the node
-    /// has learned (spec §4 step 6).
+    /// has learned (§4 step 6).
     pub fn reward_template(&self) -> &[S; 2] {
         &self.reward
     }
 
-    /// The confidence c_j in `[0, 1]` (spec §8).
+    /// The confidence c_j in `[0, 1]` (§8).
     pub fn confidence(&self) -> S {
         self.confidence
     }

@@ -18,7 +18,7 @@ use core::fmt;
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum ParamError {
-    /// A choice parameter α (spec §2) is not finite or not > 0.
+    /// A choice parameter α (§2) is not finite or not > 0.
     ChoiceNotPositive {
         /// Channel index (0 state, 1 action, 2 reward).
         channel: u8,

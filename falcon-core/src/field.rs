@@ -1,4 +1,4 @@
-//! Input fields and channels (spec §1).
+//! Input fields and channels (§1).
 //!
 //! FALCON has three input fields, each feeding one channel of every category node: F1^c1, the
 //! sensory field (the *state* S), F1^c2, the motor field (the *action* A) and F1^c3, the feedback
@@ -11,13 +11,13 @@
 //! trusted (and guarded by `debug_assert!`).
 //!
 //! Helpers for the caller's side of the boundary: [`normalize`] (min-max normalisation of a raw
-//! reading, spec §1) and [`complement_code`] (x ↦ (x, 1 − x), plain values first). The set of
+//! reading, §1) and [`complement_code`] (x ↦ (x, 1 − x), plain values first). The set of
 //! actions that are valid in a state is an [`ActionSet`].
 
 use crate::error::{Channel, InputError};
 use crate::scalar::Scalar;
 
-/// What to do with a finite input value outside `[0, 1]` (spec §1, Rust API decision).
+/// What to do with a finite input value outside `[0, 1]` (§1, Rust API decision).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum InputPolicy {
@@ -28,7 +28,7 @@ pub enum InputPolicy {
     Clamp,
 }
 
-/// Min-max normalisation `(x − lo) / (hi − lo)` of spec §1, clamped into `[0, 1]`; a degenerate
+/// Min-max normalisation `(x − lo) / (hi − lo)` of §1, clamped into `[0, 1]`; a degenerate
 /// range (`hi <= lo`) gives 0, as in artlib. NaN gives NaN, which the network then rejects.
 ///
 /// ```
@@ -44,7 +44,7 @@ pub fn normalize(value: f32, lo: f32, hi: f32) -> f32 {
     }
 }
 
-/// Complement coding of spec §1: writes `(x_1..x_n, 1 − x_1..1 − x_n)` into `out`.
+/// Complement coding of §1: writes `(x_1..x_n, 1 − x_1..1 − x_n)` into `out`.
 ///
 /// `out` must be exactly twice as long as `values`, and every value must be finite and in
 /// `[0, 1]`; otherwise nothing is written and an error says why.
@@ -150,7 +150,7 @@ pub(crate) fn one_hot_index<S: Scalar>(action: &[S]) -> Option<usize> {
     sole_nonzero(action).filter(|&a| action[a] == S::ONE)
 }
 
-/// The one-hot action vector of action `a` (spec §1: actions are not complement coded).
+/// The one-hot action vector of action `a` (§1: actions are not complement coded).
 pub(crate) fn one_hot<S: Scalar, const N: usize>(a: usize) -> [S; N] {
     let mut v = [S::ZERO; N];
     if let Some(slot) = v.get_mut(a) {
@@ -159,7 +159,7 @@ pub(crate) fn one_hot<S: Scalar, const N: usize>(a: usize) -> [S; N] {
     v
 }
 
-/// A set of action indices, such as the actions valid in a state (spec §7.4: V(s)).
+/// A set of action indices, such as the actions valid in a state (§7.4: V(s)).
 ///
 /// Stored as a bit mask: bit `a` is set when action `a` belongs to the set. At most 32 actions.
 ///

@@ -1,9 +1,9 @@
-//! Parameters (spec §2, Table II), options (spec §11) and their validation.
+//! Parameters (§2, Table II), options (§9) and their validation.
 //!
 //! Configuration is kept apart from state: [`Params`] is a plain struct with public fields that
 //! the caller fills in (start from a preset), [`Params::check`] validates it once and returns a
 //! [`Config`], and networks and agents are built from a `Config` and cannot fail. Every default
-//! below is the spec's; the field docs name the symbol and the section.
+//! below is the one of `docs/algorithm.md`; the field docs name the symbol and the section.
 //!
 //! ```
 //! use falcon_core::{Params, TdRule};
@@ -19,7 +19,7 @@
 use crate::error::ParamError;
 use crate::field::InputPolicy;
 
-/// The temporal-difference rule of TD-FALCON (spec §6.4).
+/// The temporal-difference rule of TD-FALCON (§6.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum TdRule {
@@ -45,11 +45,11 @@ impl TdRule {
     }
 }
 
-/// How a node's reward template is read as a Q value (spec §6.2 and §11 item 1).
+/// How a node's reward template is read as a Q value (§6.2 and §9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum QReadout {
-    /// Q = w^c3_1, the first component; the reference code's rule and the default.
+    /// Q = w^c3_1, the first component; the authors' lab code's rule and the default.
     #[default]
     FirstComponent,
     /// Q = w1 / (w1 + w2).
@@ -58,7 +58,7 @@ pub enum QReadout {
     Centroid,
 }
 
-/// Which next action SARSA bootstraps from (spec §6.4, §11 item 4).
+/// Which next action SARSA bootstraps from (§6.4, §9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum SarsaMode {
@@ -66,11 +66,11 @@ pub enum SarsaMode {
     /// step (the default).
     #[default]
     OnPolicy,
-    /// The reference code: a' is drawn for the TD target only; the next step selects again.
+    /// The authors' lab code: a' is drawn for the TD target only; the next step selects again.
     Independent,
 }
 
-/// The action-selection policy (spec §6.3).
+/// The action-selection policy (§6.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Exploration {
@@ -92,7 +92,7 @@ pub enum Exploration {
     },
 }
 
-/// What happens when a new category must be committed and the network is full (spec §8).
+/// What happens when a new category must be committed and the network is full (§8).
 ///
 /// A policy acts only when the network is full, so a network that never fills (the paper's
 /// experiments) behaves the same under every policy. The policies are described in the
@@ -111,13 +111,13 @@ pub enum CapacityPolicy {
     #[default]
     EvictRedundant,
     /// Replace the committed node of lowest confidence (ties: least recently used, then lowest
-    /// index; never a node used in the current step): spec §8 item 3.
+    /// index; never a node used in the current step): §8
     EvictLowestConfidence,
-    /// Learn nothing: the pattern is dropped (the reference code's behaviour).
+    /// Learn nothing: the pattern is dropped (the authors' lab code's behaviour).
     RefuseToLearn,
 }
 
-/// Node confidence (spec §8): the usage signal behind eviction and pruning.
+/// Node confidence (§8): the usage signal behind eviction and pruning.
 ///
 /// Confidence decides which node [`CapacityPolicy::EvictLowestConfidence`] evicts and, under
 /// [`CapacityPolicy::EvictRedundant`], which node of the closest pair goes. It has no other
@@ -139,7 +139,7 @@ pub struct ConfidenceParams {
 }
 
 impl ConfidenceParams {
-    /// The values of spec §8.
+    /// The values of §8
     pub const SPEC: Self = Self {
         initial: 0.5,
         reinforce: 0.5,
@@ -155,7 +155,7 @@ impl Default for ConfidenceParams {
     }
 }
 
-/// TD-FALCON's value-estimation parameters (spec §2 and §6.4).
+/// TD-FALCON's value-estimation parameters (§2 and §6.4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct TdParams {
@@ -169,18 +169,18 @@ pub struct TdParams {
     pub initial_q: f32,
     /// How a reward template is read as a Q value.
     pub readout: QReadout,
-    /// M after a successful terminal outcome (reaching the target): 1, as the reference code
-    /// (spec §6.4; essential, §12).
+    /// M after a successful terminal outcome (reaching the target): 1, not the textbook 0 (§6.4:
+    /// the upward step it gives at the target is what stores positive values).
     pub success_value: f32,
     /// M after a failed terminal outcome (hitting a mine): 0.
     pub failure_value: f32,
     /// Which a' SARSA bootstraps from.
     pub sarsa: SarsaMode,
-    /// The reference code's shortcut Q_new = r (spec §6.4, §11 item 7); off.
+    /// The authors' lab code's shortcut Q_new = r (§6.4, §9); off.
     pub immediate_reward_as_q: bool,
 }
 
-/// R-FALCON's options (spec §5).
+/// R-FALCON's options (§5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct ReactiveParams {
@@ -189,12 +189,12 @@ pub struct ReactiveParams {
     /// Learn only on terminal steps (the paper's reading of the delayed setting); off.
     pub learn_on_terminal_only: bool,
     /// Break ties between maximal action-template values at random (true) or by lowest index (the
-    /// reference code).
+    /// authors' lab code).
     pub random_ties: bool,
 }
 
 impl ReactiveParams {
-    /// The defaults of spec §5: state-only choice, learning on every step, random ties.
+    /// The defaults of §5: state-only choice, learning on every step, random ties.
     pub const SPEC: Self = Self {
         contribution: [1.0, 0.0, 0.0],
         learn_on_terminal_only: false,
@@ -224,7 +224,7 @@ pub struct Params {
     pub prediction_vigilance: [f32; 3],
     /// ψ, the match-tracking increment (0.001).
     pub match_tracking: f32,
-    /// The reference code's overwrite on a perfect state match (spec §4 step 5); off.
+    /// The authors' lab code's overwrite on a perfect state match (§4); off.
     pub overwrite_on_perfect_state_match: bool,
     /// Node confidence.
     pub confidence: ConfidenceParams,
@@ -281,7 +281,7 @@ impl Params {
         }
     }
 
-    /// Table II with immediate reward and the spec's recommended discount 0.5 (§2, §11 item 8).
+    /// Table II with immediate reward and the discount 0.5 (§2, §9).
     pub const fn immediate_reward() -> Self {
         let mut p = Self::delayed_reward();
         p.td.discount = 0.5;

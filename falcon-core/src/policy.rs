@@ -1,4 +1,4 @@
-//! Action selection (spec §6.3) and the random-number protocol.
+//! Action selection (§6.3) and the random-number protocol.
 //!
 //! Randomness comes only from a [`rand_core::Rng`] the caller passes into each call; the library
 //! never owns or picks a generator. How many numbers a decision draws, and how they are mapped,
@@ -98,7 +98,7 @@ fn valid_of<S>(q: &[Option<S>]) -> ActionSet {
     ActionSet::from_flags_iter(q.iter().map(Option::is_some))
 }
 
-/// The linear ε schedule of spec §6.3.
+/// The linear ε schedule of §6.3.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct EpsilonSchedule {

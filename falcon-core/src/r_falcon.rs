@@ -1,9 +1,9 @@
-//! R-FALCON: the reactive FALCON that learns action policies directly (spec §5).
+//! R-FALCON: the reactive FALCON that learns action policies directly (§5).
 //!
 //! Prediction presents the state with the motor field at N = (1, …, 1) and the feedback field at
-//! (1, 0), with choice on the state channel only by default (γ = (1, 0, 0), spec §5 and §11
+//! (1, 0), with choice on the state channel only by default (γ = (1, 0, 0), §5 and §9
 //! item 5). The winner's action template is read out, and the valid action with the largest
-//! value is taken (Eq. 5; ties at random by default, by lowest index as in the reference code
+//! value is taken (Eq. 5; ties at random by default, by lowest index as in the authors' lab code
 //! on request). If the uncommitted node wins, a uniformly random valid action is taken.
 //!
 //! Learning judges each move against the previous reward r_{t−1} (set by
@@ -14,7 +14,7 @@
 //!   penalize the learning node.
 //!
 //! Every step ends with the confidence decay (§8). With `learn_on_terminal_only` only terminal
-//! steps learn (the paper's reading of the delayed setting, §11 item 6).
+//! steps learn (the paper's reading of the delayed setting, §9).
 
 use rand_core::Rng;
 
@@ -157,7 +157,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         }
     }
 
-    /// Senses `state` and chooses an action among `valid` (spec §5, Eq. 5 and the fallback).
+    /// Senses `state` and chooses an action among `valid` (§5, Eq. 5 and the fallback).
     pub fn act<R: Rng + ?Sized>(
         &mut self,
         state: &[f32],

@@ -44,7 +44,7 @@ pub enum LearnOutcome {
         /// The confidence the evicted node had.
         confidence: f32,
     },
-    /// A perfect state match failed on another channel and the reference code's overwrite option
+    /// A perfect state match failed on another channel and the authors' lab code's overwrite option
     /// replaced node `index` with the pattern (§4).
     Overwritten {
         /// The node.

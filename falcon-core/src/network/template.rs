@@ -82,8 +82,8 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         }
     }
 
-    /// The reference code's overwrite on a perfect state match (§4): every *weight* of node `j`
-    /// becomes the input; the node keeps its confidence, as the reference code does.
+    /// The authors' lab code's overwrite on a perfect state match (§4): every *weight* of node `j`
+    /// becomes the input; the node keeps its confidence, as the authors' lab code does.
     pub(super) fn overwrite(
         &mut self,
         j: usize,

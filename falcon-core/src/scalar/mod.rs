@@ -1,4 +1,4 @@
-//! The number type of the network (`docs/algorithm.md` §1 and §13).
+//! The number type of the network (`docs/algorithm.md` §1).
 //!
 //! Every computation of the crate (choice function, template matching, template learning, TD
 //! rules, confidence updates) goes through the [`Scalar`] trait instead of raw operators. The

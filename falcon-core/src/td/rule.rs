@@ -1,4 +1,4 @@
-//! Value estimation: the TD rules of TD-FALCON and the Q readout (spec §6.2 and §6.4).
+//! Value estimation: the TD rules of TD-FALCON and the Q readout (§6.2 and §6.4).
 //!
 //! Given the cached prediction Q = Q(s, a), the reward r and the next-state value M, the rules
 //! compute the new estimate Q_new that TD-FALCON then learns as the reward vector
@@ -12,13 +12,13 @@
 //! with TD = r + γ·M − Q. Q-learning and SARSA differ only in M, which the agent computes
 //! (max over the valid next actions, or the value of the next action the policy takes).
 //!
-//! The bounded rule keeps Q in `[0, 1]` only when α(1 + γ) ≤ 1 (spec §6.4 gives the
+//! The bounded rule keeps Q in `[0, 1]` only when α(1 + γ) ≤ 1 (§6.4 gives the
 //! counterexample α = γ = 1); as a safety net its result is clamped, and [`TdUpdate::clamped`]
 //! says when the clamp acted, so that the agent can count the events.
 //!
 //! ```
 //! use falcon_core::{td, TdRule};
-//! // The worked example of spec §6.4: Q = 0.5, r = 0.2, γ = 0.1, M = 0.6, α = 0.5.
+//! // The worked example of §6.4: Q = 0.5, r = 0.2, γ = 0.1, M = 0.6, α = 0.5.
 //! let threshold = td::update(TdRule::QLearning, 0.5f32, 0.2, 0.6, 0.5, 0.1);
 //! let bounded = td::update(TdRule::BoundedQLearning, 0.5f32, 0.2, 0.6, 0.5, 0.1);
 //! assert!((threshold.q_new - 0.38).abs() < 1e-6);
@@ -63,7 +63,7 @@ pub fn update<S: Scalar>(rule: TdRule, q: S, r: S, next: S, alpha: S, discount: 
     }
 }
 
-/// The Q value read from a reward template (spec §6.2): `None` means the uncommitted node won,
+/// The Q value read from a reward template (§6.2): `None` means the uncommitted node won,
 /// which reads as `initial_q` (Q_0).
 pub fn readout<S: Scalar>(rule: QReadout, template: Option<&[S; 2]>, initial_q: S) -> S {
     let Some(&[w1, w2]) = template else {
@@ -111,7 +111,7 @@ mod tests {
         // Eq. (11): Q + α·TD above 1 is set to 1 (not a clamp event).
         let u = update(TdRule::QLearning, 0.9f32, 1.0, 1.0, 1.0, 1.0);
         assert_eq!((u.q_new, u.clamped), (1.0, false));
-        // The counterexample of spec §6.4: α = γ = 1, r = M = 1, Q = 0 gives 2 before the clamp.
+        // The counterexample of §6.4: α = γ = 1, r = M = 1, Q = 0 gives 2 before the clamp.
         let u = update(TdRule::BoundedQLearning, 0.0f32, 1.0, 1.0, 1.0, 1.0);
         assert_eq!((u.q_new, u.clamped), (1.0, true));
         // Lower bound: r = M = 0 keeps Q(1 − α(1 − Q)) ≥ 0.
