@@ -20,6 +20,7 @@ use crate::scalar::Scalar;
 /// What to do with a finite input value outside `[0, 1]` (§1, Rust API decision).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum InputPolicy {
     /// Return [`InputError::OutOfRange`] (the default).
     #[default]

@@ -106,7 +106,7 @@ pub mod params;
 pub mod policy;
 pub mod r_falcon;
 pub mod scalar;
-#[cfg(feature = "serde")]
+#[cfg(feature = "snapshot")]
 pub mod snapshot;
 pub mod td;
 
@@ -120,6 +120,6 @@ pub use params::{
 };
 pub use r_falcon::{Feedback, RFalcon, ReactiveReport};
 pub use scalar::Scalar;
-#[cfg(feature = "serde")]
+#[cfg(feature = "snapshot")]
 pub use snapshot::{Snapshot, SnapshotError, SnapshotInfo, SnapshotKind};
 pub use td::{Next, StepReport, TdFalcon, TdStats};

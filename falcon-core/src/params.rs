@@ -22,6 +22,7 @@ use crate::field::InputPolicy;
 /// The temporal-difference rule of TD-FALCON (§6.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum TdRule {
     /// Q-FALCON: threshold Q-learning, Eqs. (9)-(11).
     QLearning,
@@ -48,6 +49,7 @@ impl TdRule {
 /// How a node's reward template is read as a Q value (§6.2 and §9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum QReadout {
     /// Q = w^c3_1, the first component; the authors' lab code's rule and the default.
     #[default]
@@ -61,6 +63,7 @@ pub enum QReadout {
 /// Which next action SARSA bootstraps from (§6.4, §9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum SarsaMode {
     /// True on-policy SARSA: a' is chosen by the behaviour policy, kept, and executed at the next
     /// step (the default).
@@ -73,6 +76,7 @@ pub enum SarsaMode {
 /// The action-selection policy (§6.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Exploration {
     /// ε-greedy over the valid actions, ε decaying linearly per trial: ε ← max(ε − decay, min).
     EpsilonGreedy {
@@ -103,6 +107,7 @@ pub enum Exploration {
 /// other variants tried.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum CapacityPolicy {
     /// Evict the redundant: the less confident node of the closest compatible pair of
     /// committed nodes, or merge the pattern into its closest compatible node when that pair
@@ -125,6 +130,8 @@ pub enum CapacityPolicy {
 /// (`docs/capacity.md` measures other decays).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct ConfidenceParams {
     /// c_0, the confidence of a newly committed node (0.5).
     pub initial: f32,
@@ -158,6 +165,8 @@ impl Default for ConfidenceParams {
 /// TD-FALCON's value-estimation parameters (§2 and §6.4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct TdParams {
     /// The TD rule (BQ-FALCON by default).
     pub rule: TdRule,
@@ -183,6 +192,8 @@ pub struct TdParams {
 /// R-FALCON's options (§5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct ReactiveParams {
     /// The contribution parameters of R-FALCON's choice: (1, 0, 0), the state channel only.
     pub contribution: [f32; 3],
@@ -211,6 +222,8 @@ impl Default for ReactiveParams {
 /// All parameters of a FALCON network and its agents, unvalidated. Start from a preset.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct Params {
     /// α^ck, the choice parameters of Eq. (1), one per channel (0.1, 0.1, 0.1); each > 0.
     pub choice: [f32; 3],
@@ -238,6 +251,13 @@ pub struct Params {
     pub exploration: Exploration,
     /// R-FALCON's options.
     pub reactive: ReactiveParams,
+}
+
+impl Default for TdParams {
+    /// The delayed-reward preset's.
+    fn default() -> Self {
+        Params::delayed_reward().td
+    }
 }
 
 impl Default for Params {
@@ -404,9 +424,15 @@ fn name_scalar_error(e: ParamError, p: &Params) -> ParamError {
     ParamError::OutOfUnitRange { name, value }
 }
 
-/// Validated parameters: what [`Params::check`] returns and networks are built from.
+/// Validated parameters: what [`Params::check`] returns and networks are built from. With the
+/// `serde` feature it serializes as its [`Params`], and deserializing it validates them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(try_from = "Params", into = "Params")
+)]
 pub struct Config(Params);
 
 impl Config {
@@ -416,9 +442,49 @@ impl Config {
     }
 }
 
+impl TryFrom<Params> for Config {
+    type Error = ParamError;
+
+    fn try_from(p: Params) -> Result<Self, ParamError> {
+        p.check()
+    }
+}
+
+impl From<Config> for Params {
+    fn from(c: Config) -> Self {
+        c.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The parameters as a configuration file: every field by name, the enums by variant, a
+    /// missing field at its default, and a `Config` validated when it is read.
+    #[cfg(feature = "serde")]
+    #[test]
+    fn parameters_serialize_by_name_and_configs_validate() {
+        let mut p = Params::immediate_reward();
+        p.td.rule = TdRule::Sarsa;
+        p.exploration = Exploration::Softmax { temperature: 0.25 };
+        let text = serde_json::to_string(&p).unwrap();
+        assert!(text.contains("\"rule\":\"Sarsa\""), "{text}");
+        assert!(text.contains("\"discount\":0.5"), "{text}");
+        assert_eq!(serde_json::from_str::<Params>(&text).unwrap(), p);
+        let partial: Params = serde_json::from_str(r#"{"vigilance": [0.9, 0.2, 0.5]}"#).unwrap();
+        assert_eq!(partial.vigilance, [0.9, 0.2, 0.5]);
+        assert_eq!(partial.td, Params::delayed_reward().td);
+        let config: Config = serde_json::from_str(&text).unwrap();
+        assert_eq!(*config.params(), p);
+        assert_eq!(serde_json::to_string(&config).unwrap(), text);
+        let bad = serde_json::from_str::<Config>(r#"{"vigilance": [1.5, 0.2, 0.5]}"#);
+        let message = std::string::ToString::to_string(&bad.unwrap_err());
+        assert!(
+            message.contains("vigilance must be in [0, 1], but is 1.5"),
+            "{message}"
+        );
+    }
 
     #[test]
     fn presets_are_valid_and_differ_in_discount() {

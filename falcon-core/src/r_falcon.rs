@@ -110,7 +110,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
 
     /// Rebuilds an agent from its parts (for snapshots): the network and r_{t−1}, already
     /// validated. No step is in progress.
-    #[cfg(feature = "serde")]
+    #[cfg(feature = "snapshot")]
     pub(crate) fn from_parts(
         config: &Config,
         net: Falcon<S, STATE, ACTION, CAP>,
@@ -124,7 +124,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
 
     /// Writes the parameters the agent runs with into `p` (for snapshots): the network's,
     /// R-FALCON's options and the input policy.
-    #[cfg(feature = "serde")]
+    #[cfg(feature = "snapshot")]
     pub(crate) fn export_params(&self, p: &mut crate::params::Params) {
         self.net.export_params(p);
         p.reactive = self.options;

@@ -324,7 +324,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// templates, confidences and last-used steps, the step clock and the counters. Every
     /// value must already be validated; the inverse denominators are recomputed, so the result
     /// behaves exactly as the network the parts came from.
-    #[cfg(feature = "serde")]
+    #[cfg(feature = "snapshot")]
     pub(crate) fn from_parts(
         config: &Config,
         nodes: impl IntoIterator<Item = ([S; STATE], [S; ACTION], [S; 2], S, u32)>,
@@ -353,7 +353,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// Writes the parameters the network runs with into the network part of `p` (for
     /// snapshots): converted back to `f32`, so exact for `f32` and the rounded values for a
     /// fixed-point scalar, which convert back to the same scalar values.
-    #[cfg(feature = "serde")]
+    #[cfg(feature = "snapshot")]
     pub(crate) fn export_params(&self, p: &mut crate::params::Params) {
         let n = &self.net.params;
         let f = S::to_f32;

@@ -195,7 +195,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
 
     /// Rebuilds an agent from its parts (for snapshots): the network, ε, the counters and the
     /// kept SARSA action. No step is in progress.
-    #[cfg(feature = "serde")]
+    #[cfg(feature = "snapshot")]
     pub(crate) fn from_parts(
         config: &Config,
         falcon: Falcon<S, STATE, ACTION, CAP>,
@@ -214,7 +214,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// Writes the parameters the agent runs with into `p` (for snapshots): the network's, the
     /// TD rule's, the exploration policy and the input policy. Scalars are converted back to
     /// `f32` (exact for `f32`; the rounded values for fixed point).
-    #[cfg(feature = "serde")]
+    #[cfg(feature = "snapshot")]
     pub(crate) fn export_params(&self, p: &mut crate::params::Params) {
         self.falcon.export_params(p);
         let t = &self.td;
