@@ -1,4 +1,4 @@
-//! The `bench` command: the core's sense-act-learn step against the reference implementation's
+//! The work of the `bench` command: the core's sense-act-learn step against the reference implementation's
 //! and against a roofline, on networks grown by real minefield learning.
 //!
 //! 1. A BQ-FALCON agent (f32, delayed reward) learns the minefield until it has `--nodes`
@@ -22,12 +22,10 @@ use falcon_core::{ActionSet, Params, Scalar, TdFalcon};
 use minefield::{Config as FieldConfig, Minefield, Observation, Outcome, Step};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
-use serde_json::json;
 
-use crate::agents::{next_of, valid};
-use crate::cli::CliError;
+use crate::error::Error;
+use crate::falcon::{next_of, valid};
 use crate::reference::{RefNext, RefParams, RefTdAgent, RefTdRule};
-use crate::report::write_atomic;
 
 /// Steps between fresh copies of the grown agent.
 pub const BATCH: usize = 500;
@@ -37,23 +35,6 @@ pub const MAX_NODES: usize = 2048;
 
 /// The benchmarked agent: BQ-FALCON of the minefield's shape with room for [`MAX_NODES`].
 pub type Core<S = f32> = TdFalcon<S, 18, 5, MAX_NODES>;
-
-/// Options of `bench`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct BenchArgs {
-    /// Committed nodes of the benchmarked network (at most 2048).
-    #[arg(long, default_value_t = 256)]
-    pub nodes: usize,
-    /// Timed steps of the core (the reference gets a tenth, at least one batch).
-    #[arg(long, default_value_t = 20_000)]
-    pub steps: usize,
-    /// Seed of the growing run.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Write the results as JSON.
-    #[arg(long)]
-    pub json: Option<std::path::PathBuf>,
-}
 
 /// What was measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -253,13 +234,15 @@ fn env_ns(seed: u64) -> f64 {
     start.elapsed().as_secs_f64() * 1e9 / steps as f64
 }
 
-/// Runs the benchmark.
-pub fn measure(args: &BenchArgs) -> Result<BenchResult, CliError> {
-    if args.nodes == 0 || args.nodes > MAX_NODES {
-        return Err(CliError(format!("--nodes must be in 1..={MAX_NODES}")));
+/// Runs the benchmark on a network grown to `nodes` committed nodes (1 to [`MAX_NODES`]) from
+/// seed `seed`: `steps` timed steps of the core (at least one batch), a tenth of them of the
+/// reference.
+pub fn measure(nodes: usize, steps: usize, seed: u64) -> Result<BenchResult, Error> {
+    if nodes == 0 || nodes > MAX_NODES {
+        return Err(Error(format!("--nodes must be in 1..={MAX_NODES}")));
     }
-    let (agent, world) = grow::<f32>(args.nodes, args.seed);
-    let steps = args.steps.max(BATCH);
+    let (agent, world) = grow::<f32>(nodes, seed);
+    let steps = steps.max(BATCH);
     let core = time_steps(steps, || (agent.clone(), world.clone()), core_step);
     let reference = time_steps(
         (steps / 10).max(BATCH),
@@ -271,43 +254,6 @@ pub fn measure(args: &BenchArgs) -> Result<BenchResult, CliError> {
         core_ns_per_step: core,
         reference_ns_per_step: reference,
         roofline_ns_per_step: roofline_ns(&agent, &world),
-        env_ns_per_step: env_ns(args.seed),
+        env_ns_per_step: env_ns(seed),
     })
-}
-
-/// The `bench` command.
-pub fn bench(args: &BenchArgs) -> Result<(), CliError> {
-    let r = measure(args)?;
-    let speedup = r.reference_ns_per_step / r.core_ns_per_step;
-    let ratio = r.core_ns_per_step / r.roofline_ns_per_step;
-    println!(
-        "network of {} committed nodes (BQ-FALCON, f32, grown on the minefield)",
-        r.nodes
-    );
-    println!("  core step        {:>10.0} ns", r.core_ns_per_step);
-    println!(
-        "  reference step   {:>10.0} ns   (core is {speedup:.1}x faster)",
-        r.reference_ns_per_step
-    );
-    println!(
-        "  roofline pass    {:>10.0} ns   (core step = {ratio:.2} roofline passes)",
-        r.roofline_ns_per_step
-    );
-    println!(
-        "  minefield step   {:>10.0} ns   (included in both step times)",
-        r.env_ns_per_step
-    );
-    if let Some(path) = &args.json {
-        let doc = json!({
-            "nodes": r.nodes,
-            "core_ns_per_step": r.core_ns_per_step,
-            "reference_ns_per_step": r.reference_ns_per_step,
-            "roofline_ns_per_step": r.roofline_ns_per_step,
-            "env_ns_per_step": r.env_ns_per_step,
-            "speedup_vs_reference": speedup,
-            "ratio_to_roofline": ratio,
-        });
-        write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
-    }
-    Ok(())
 }

@@ -79,9 +79,11 @@ use minefield::{
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 
-use crate::agents::{AgentKind, CAPACITIES, DEFAULT_CAPACITY, valid};
-use crate::cli::{CliError, OptionArgs, Readout, Reward};
+use crate::agents::{AgentKind, CAPACITIES, DEFAULT_CAPACITY};
+use crate::error::Error as CliError;
 use crate::experiment::run_seeds;
+use crate::falcon::valid;
+use crate::options::{OptionArgs, Readout, Reward};
 use crate::reference::{
     RefConfidenceParams, RefDecayOn, RefEpsilonSchedule, RefLearnOutcome, RefNetwork, RefNext,
     RefNode, RefOnCapacity, RefParams, RefPolicy, RefQReadout, RefReactiveAgent, RefSarsaMode,

@@ -9,6 +9,9 @@
 //! the normalized step of the successful trials (Σ steps / Σ shortest distance, the reference
 //! code's ratio of sums; the mean of the per-trial ratios is kept too) and the committed nodes at
 //! the end of the block. [`BlockSummary`] averages the runs and keeps their minimum and maximum.
+//!
+//! Each run's learner comes from [`build`]: a FALCON wrapper (`crate::falcon`) or a baseline
+//! (`crate::baselines`), behind the [`Learner`] trait.
 
 use std::time::Instant;
 
@@ -17,7 +20,18 @@ use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 use rayon::prelude::*;
 
-use crate::agents::{AgentSpec, LearnerStats, build};
+use crate::agents::AgentSpec;
+use crate::learner::{Learner, LearnerStats};
+use crate::{baselines, falcon};
+
+/// Builds the learner of `spec`; `None` if the capacity is not in the menu
+/// ([`crate::agents::CAPACITIES`]). The baselines ignore the capacity.
+pub fn build(spec: &AgentSpec) -> Option<Box<dyn Learner>> {
+    if !spec.kind.is_falcon() {
+        return baselines::build(spec);
+    }
+    falcon::new(spec).map(|agent| -> Box<dyn Learner> { agent })
+}
 
 /// One experiment: an agent, a task, and the protocol.
 #[derive(Debug, Clone, Copy)]
@@ -298,6 +312,14 @@ pub fn summarize(results: &[RunResult]) -> Vec<BlockSummary> {
         .collect()
 }
 
+/// The last trial of the first block of one run whose success reaches `level` (e.g. 0.9).
+pub fn first_block_reaching(blocks: &[BlockStats], level: f64) -> Option<u32> {
+    blocks
+        .iter()
+        .find(|b| b.success >= level)
+        .map(|b| b.last_trial)
+}
+
 /// Mean success over the trials `first..=last`, from block summaries whose blocks lie inside.
 pub fn mean_success(blocks: &[BlockSummary], first: u32, last: u32) -> Option<f64> {
     let inside: Vec<&BlockSummary> = blocks
@@ -315,4 +337,21 @@ pub fn mean_success(blocks: &[BlockSummary], first: u32, last: u32) -> Option<f6
             .sum::<f64>()
             / f64::from(trials)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_block_reaching_finds_the_first() {
+        let block = |last_trial, success| BlockStats {
+            last_trial,
+            success,
+            ..BlockStats::default()
+        };
+        let blocks = [block(200, 0.5), block(400, 0.91), block(600, 0.95)];
+        assert_eq!(first_block_reaching(&blocks, 0.9), Some(400));
+        assert_eq!(first_block_reaching(&blocks, 0.99), None);
+    }
 }

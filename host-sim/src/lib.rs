@@ -3,19 +3,28 @@
 //! The host side of falcon: runs the minefield navigation experiments of Tan, Lu & Xiao (2008)
 //! with the agents of `falcon-core`, and reports learning curves as tables, JSON, CSV and charts.
 //!
-//! - [`agents`]: the five agents of the paper behind one trait, at a menu of capacities;
-//! - [`experiment`]: the protocol (independent seeded runs in parallel, 200-trial blocks);
-//! - [`report`]: the block table, JSON and CSV documents, learning-curve charts;
-//! - [`mod@bench`]: the core's step against the reference and a roofline;
-//! - [`compare`]: the core against the reference, in lockstep on the same trials;
-//! - [`paper`]: every agent in both reward settings, with a Markdown report beside the paper's
-//!   claims;
-//! - [`persist`]: snapshots of trained agents (`run --save`, `eval`, `inspect`);
+//! The modules, from the bottom up (each imports only modules above it in this list):
+//!
+//! - [`error`]: the one-line error of every fallible operation;
+//! - [`learner`]: the [`Learner`](learner::Learner) trait the runner drives, and its counters;
+//! - [`agents`]: the agent kinds, number types and agent spec, and the capacity menu
+//!   ([`agents::instantiate`]) that turns a runtime scalar and capacity into the generic types;
+//! - [`options`]: the reward setting and the spec's open options as the command line names
+//!   them, and the parameters they make;
 //! - [`plot`]: SVG and PNG line charts, in pure Rust;
 //! - [`mod@reference`]: an independent `f64` implementation of FALCON written straight from the spec,
 //!   the judge of the optimized core;
-//! - [`sweep`]: the capacity sweep (success, nodes, evictions, drops from capacity 16 to
-//!   unconstrained, both scalars) and the measurements behind the capacity policy.
+//! - [`falcon`]: the TD-FALCON and R-FALCON wrappers that `run` trains and `eval` and `inspect`
+//!   load;
+//! - [`baselines`]: BP-Q, direct NDP and tabular Q-learning behind the same trait;
+//! - [`experiment`]: the protocol (independent seeded runs in parallel, 200-trial blocks);
+//! - [`report`]: the block table, JSON and CSV documents, learning-curve charts;
+//! - [`persist`]: snapshot files of trained agents, greedy evaluation, their description;
+//! - [`sweep`]: the rows and table of the capacity sweep;
+//! - [`compare`]: the core against the reference, in lockstep on the same trials;
+//! - [`mod@bench`]: the core's step against the reference and a roofline;
+//! - [`paper`]: the report of every agent in both reward settings beside the paper's claims;
+//! - [`cli`]: the command line, one module per subcommand.
 //!
 //! The command-line program (`cargo run --release -p host-sim -- --help`) wraps these.
 
@@ -24,7 +33,11 @@ pub mod baselines;
 pub mod bench;
 pub mod cli;
 pub mod compare;
+pub mod error;
 pub mod experiment;
+pub mod falcon;
+pub mod learner;
+pub mod options;
 pub mod paper;
 pub mod persist;
 pub mod plot;

@@ -1,4 +1,4 @@
-//! The `paper` command: all five agents in both reward settings, the figures of the paper
+//! The work of the `paper` command: all five agents in both reward settings, the figures of the paper
 //! (Figs. 2-7: success rate, normalized step and committed nodes against trials), the per-step
 //! times (Tables IV-V), and a Markdown report that prints the paper's claims beside our numbers
 //! and the numbers spec §12 measured with an independent implementation.
@@ -7,14 +7,20 @@
 //! direct NDP, tabular Q-learning) for `--baseline-trials` trials (60 000 by default) and
 //! compares learning speed: the trials until the 200-trial success first reaches 90%, the
 //! final success, the model size and the time per step, for every agent.
+//!
+//! The command line runs the experiments (`crate::cli`); this module turns their results
+//! ([`Entry`], [`BaselineEntry`]) into the figures and the report ([`write_report`]).
 
 use std::fmt::Write as _;
 use std::path::Path;
 
+use falcon_core::Config;
+
 use crate::agents::AgentKind;
 use crate::baselines::{ModelSize, model_size};
-use crate::cli::{self, CliError, PaperArgs, Reward};
-use crate::experiment::{self, BlockSummary, mean_success};
+use crate::error::Error;
+use crate::experiment::{self, BlockSummary, Experiment, RunResult, mean_success};
+use crate::options::Reward;
 use crate::report::{self, Curve, Timing};
 
 /// The results of one agent in one setting.
@@ -128,49 +134,35 @@ const SPEC_12: [(AgentKind, Reward, [f64; 3], [f64; 2]); 8] = [
     ),
 ];
 
-/// Runs everything and writes `report.md` and the figures into the output folder.
-pub fn paper(args: &PaperArgs) -> Result<(), CliError> {
-    let mut entries = Vec::new();
-    for reward in [Reward::Immediate, Reward::Delayed] {
-        for kind in AgentKind::ALL {
-            let exp = cli::experiment(kind, reward, &args.protocol, &args.options)?;
-            let label = format!("{} {}", kind.paper_name(), reward_name(reward));
-            let (blocks, timing) = cli::execute(&exp, args.protocol.quiet, &label);
-            eprintln!("{label}: done in {:.1} s", timing.seconds);
-            entries.push(Entry {
-                kind,
-                reward,
-                blocks,
-                timing,
-            });
-        }
-    }
-    let baselines = if args.no_baselines {
-        Vec::new()
-    } else {
-        run_baselines(args)?
-    };
-    std::fs::create_dir_all(&args.out)?;
-    let figures = write_figures(&args.out, &entries)?;
-    let mut text = markdown(args, &entries, &figures);
+/// Writes the figures and `report.md` into `out` (created if missing) and returns the report's
+/// text. `protocol` is one of the FALCON agents' experiments (they share the protocol the report
+/// states); the baselines ran `baseline_trials` trials (the speed comparison is left out when
+/// `baselines` is empty).
+pub fn write_report(
+    out: &Path,
+    protocol: &Experiment,
+    baseline_trials: u32,
+    entries: &[Entry],
+    baselines: &[BaselineEntry],
+) -> Result<String, Error> {
+    std::fs::create_dir_all(out)?;
+    let figures = write_figures(out, entries)?;
+    let mut text = markdown(protocol, entries, &figures);
     if !baselines.is_empty() {
-        speed_comparison(&mut text, args, &entries, &baselines);
+        speed_comparison(
+            &mut text,
+            protocol.trials,
+            baseline_trials,
+            entries,
+            baselines,
+        );
     }
-    report::write_atomic(&args.out.join("report.md"), text.as_bytes())?;
-    print!("{text}");
-    println!("Report: {}", args.out.join("report.md").display());
-    Ok(())
-}
-
-fn reward_name(reward: Reward) -> &'static str {
-    match reward {
-        Reward::Immediate => "immediate",
-        Reward::Delayed => "delayed",
-    }
+    report::write_atomic(&out.join("report.md"), text.as_bytes())?;
+    Ok(text)
 }
 
 /// Figures 2-4 (immediate reward) and 5-7 (delayed), as SVG and PNG.
-fn write_figures(out: &Path, entries: &[Entry]) -> Result<Vec<String>, CliError> {
+fn write_figures(out: &Path, entries: &[Entry]) -> Result<Vec<String>, Error> {
     let mut names = Vec::new();
     let mut figure = 2;
     for reward in [Reward::Immediate, Reward::Delayed] {
@@ -183,11 +175,11 @@ fn write_figures(out: &Path, entries: &[Entry]) -> Result<Vec<String>, CliError>
             let title = format!(
                 "Fig. {figure}: {} ({} reward)",
                 curve.label(),
-                reward_name(reward)
+                reward.name()
             );
             let chart = report::chart(&title, curve, &series);
             for ext in ["svg", "png"] {
-                let name = format!("fig{figure}-{}-{}.{ext}", reward_name(reward), curve.stem());
+                let name = format!("fig{figure}-{}-{}.{ext}", reward.name(), curve.stem());
                 chart.write(&out.join(&name))?;
                 names.push(name);
             }
@@ -215,8 +207,7 @@ fn find(entries: &[Entry], kind: AgentKind, reward: Reward) -> Option<&Entry> {
         .find(|e| e.kind == kind && e.reward == reward)
 }
 
-fn markdown(args: &PaperArgs, entries: &[Entry], figures: &[String]) -> String {
-    let p = &args.protocol;
+fn markdown(p: &Experiment, entries: &[Entry], figures: &[String]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -231,7 +222,7 @@ fn markdown(args: &PaperArgs, entries: &[Entry], figures: &[String]) -> String {
         p.runs,
         p.seed,
         p.block,
-        p.capacity,
+        p.agent.capacity,
         p.field.size,
         p.field.size,
         p.field.mines,
@@ -257,7 +248,7 @@ fn results_table(s: &mut String, entries: &[Entry], reward: Reward) {
         .map(|b| b.last_trial)
         .max();
     let last = last.unwrap_or(0);
-    let _ = writeln!(s, "## {} reward\n", capitalized(reward_name(reward)));
+    let _ = writeln!(s, "## {} reward\n", capitalized(reward.name()));
     let _ = writeln!(
         s,
         "| agent | 401-600 | 801-1000 | 1001-1400 | last block | best block | first block >= 90% | \
@@ -311,7 +302,7 @@ fn claims(s: &mut String, entries: &[Entry]) {
         let _ = writeln!(s, "| {setting} | {claim} | {ours} | {} |", mark(ok));
     };
     for reward in [Reward::Immediate, Reward::Delayed] {
-        let name = reward_name(reward);
+        let name = reward.name();
         let after_1000: Vec<(AgentKind, Option<f64>)> = td
             .iter()
             .map(|&k| (k, get(k, reward).and_then(|e| e.success(1001, u32::MAX))))
@@ -416,7 +407,7 @@ fn spec_comparison(s: &mut String, entries: &[Entry]) {
             s,
             "| {} | {} | {} / {:.1} | {} / {:.1} | {} / {:.1} | {} / {:.0} | {} / {:.0} |",
             kind.paper_name(),
-            reward_name(reward),
+            reward.name(),
             pct(e.success(801, 1000)),
             succ[0],
             pct(e.success(1001, 1200)),
@@ -471,39 +462,31 @@ pub struct BaselineEntry {
     pub size: Option<ModelSize>,
 }
 
-/// Runs every baseline in both reward settings for `--baseline-trials` trials.
-fn run_baselines(args: &PaperArgs) -> Result<Vec<BaselineEntry>, CliError> {
-    let mut protocol = args.protocol.clone();
-    protocol.trials = args.baseline_trials;
-    let mut out = Vec::new();
-    for reward in [Reward::Immediate, Reward::Delayed] {
-        for kind in AgentKind::BASELINES {
-            let exp = cli::experiment(kind, reward, &protocol, &args.options)?;
-            let label = format!("{} {}", kind.paper_name(), reward_name(reward));
-            let bar = cli::progress(u64::from(exp.runs), protocol.quiet, &label);
-            let start = std::time::Instant::now();
-            let results = experiment::run_all(&exp, &|| bar.inc(1));
-            bar.finish_and_clear();
-            let timing = Timing::of(&results, start.elapsed().as_secs_f64());
-            eprintln!("{label}: done in {:.1} s", timing.seconds);
-            let runs_reaching = results
-                .iter()
-                .filter(|r| r.blocks.iter().any(|b| b.success >= SPEED_LEVEL))
-                .count();
-            out.push(BaselineEntry {
-                entry: Entry {
-                    kind,
-                    reward,
-                    blocks: experiment::summarize(&results),
-                    timing,
-                },
-                runs_reaching,
-                runs: results.len(),
-                size: model_size(kind, &exp.agent.config),
-            });
+impl BaselineEntry {
+    /// The entry of baseline `kind` in setting `reward` (built from `config`), from its runs.
+    pub fn new(
+        kind: AgentKind,
+        reward: Reward,
+        config: &Config,
+        results: &[RunResult],
+        timing: Timing,
+    ) -> Self {
+        let runs_reaching = results
+            .iter()
+            .filter(|r| r.blocks.iter().any(|b| b.success >= SPEED_LEVEL))
+            .count();
+        Self {
+            entry: Entry {
+                kind,
+                reward,
+                blocks: experiment::summarize(results),
+                timing,
+            },
+            runs_reaching,
+            runs: results.len(),
+            size: model_size(kind, config),
         }
     }
-    Ok(out)
 }
 
 fn trials_to_level(e: &Entry) -> String {
@@ -516,7 +499,8 @@ fn trials_to_level(e: &Entry) -> String {
 /// The learning-speed table of FALCON against the baselines, and the paper's claim about BP-Q.
 fn speed_comparison(
     s: &mut String,
-    args: &PaperArgs,
+    falcon_trials: u32,
+    baseline_trials: u32,
     entries: &[Entry],
     baselines: &[BaselineEntry],
 ) {
@@ -527,14 +511,14 @@ fn speed_comparison(
          \"First 90%\" is the end of the first 200-trial block whose success, averaged over the \
          runs, reaches 90%; \"runs ≥ 90%\" counts the runs with some block at 90% or more. Model \
          size: committed nodes at the end (FALCON), hidden units or table entries (baselines).\n",
-        args.protocol.trials, args.baseline_trials
+        falcon_trials, baseline_trials
     );
     for reward in [Reward::Immediate, Reward::Delayed] {
         let _ = writeln!(
             s,
             "### {} reward\n\n| agent | first 90% (trial) | runs ≥ 90% | last block success (%) | \
              model size | us/step |\n|---|---|---|---|---|---|",
-            capitalized(reward_name(reward))
+            capitalized(reward.name())
         );
         for e in entries.iter().filter(|e| e.reward == reward) {
             let last = e.blocks.last();
@@ -590,10 +574,10 @@ fn speed_comparison(
             }
             (Some(f), None) => format!(
                 "BQ-FALCON first reaches 90% at trial {f}; BP-Q does not within {} trials",
-                args.baseline_trials
+                baseline_trials
             ),
             (None, _) => "BQ-FALCON does not reach 90% (mean over runs)".to_string(),
         };
-        let _ = writeln!(s, "- {} reward: {text}.", capitalized(reward_name(reward)));
+        let _ = writeln!(s, "- {} reward: {text}.", capitalized(reward.name()));
     }
 }

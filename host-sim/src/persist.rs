@@ -1,41 +1,43 @@
-//! Snapshots on the host: `run --save`, `eval` and `inspect`.
+//! Snapshots on the host: the files of `run --save`, `eval` and `inspect`, and the work of the
+//! two commands.
 //!
 //! The bytes are the format of `falcon_core::snapshot` (postcard, CRC-32 guarded, checked on
-//! load), the same a device writes to flash. This module adds files and the two commands:
+//! load), the same a device writes to flash. This module adds files and what the commands do:
 //!
 //! - [`save_file`] writes a snapshot through a temporary file and a rename
 //!   ([`crate::report::write_atomic`]), so a failed save never destroys an existing snapshot;
 //! - [`load_agent`] reads a snapshot of any scalar and capacity of the simulator's menu
-//!   ([`crate::agents::CAPACITIES`]): it dispatches on what the file records;
-//! - `eval` ([`eval`]) plays fresh minefield trials greedily, without learning, and reports the
-//!   success rate;
-//! - `inspect` ([`inspect`]) prints the parameters, the node count, a confidence histogram and
+//!   ([`crate::agents::CAPACITIES`]): it dispatches on what the file records, and gives the
+//!   agent as the wrapper `run` trains ([`FalconAgent`]);
+//! - [`with_agent_file`] reads a file and runs code on the agent it holds, on a large stack;
+//! - [`evaluate`] (`eval`) plays fresh minefield trials greedily, without learning, and reports
+//!   the success rate;
+//! - [`describe`] (`inspect`) prints the parameters, the node count, a confidence histogram and
 //!   the categories read as rules: a box of sonar readings and a target bearing, an action, and
 //!   the range of Q values the node has learned.
 //!
 //! Files are untrusted input: every failure (unreadable file, corrupted or truncated bytes, a
-//! snapshot of another shape) is a [`CliError`] with one clear line, which the command line
+//! snapshot of another shape) is an [`Error`] with one clear line, which the command line
 //! prints before exiting with status 2.
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use falcon_core::snapshot::{self, ScalarKind, SnapshotInfo, SnapshotKind};
-use falcon_core::{Exploration, Params, RFalcon, Scalar, TdFalcon, TdRule, TdStats};
-use fixed::types::I16F16;
-use minefield::{ACTIONS, BEARINGS, Config as FieldConfig, Minefield, Observation, Outcome};
-use minefield::{RewardScheme, SONARS, STATE_DIM};
+use falcon_core::snapshot::{self, SnapshotInfo, SnapshotKind};
+use falcon_core::{Exploration, Params, TdRule};
+use minefield::{ACTIONS, BEARINGS, Config as FieldConfig, Minefield, Outcome};
+use minefield::{SONARS, STATE_DIM};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
-use serde_json::json;
 
-use crate::agents::CAPACITIES;
-use crate::agents::valid;
-use crate::cli::{CliError, FieldArgs};
+use crate::agents::{CAPACITIES, ScalarKind};
+use crate::error::Error;
+use crate::falcon::{self, FalconAgent, NodeView};
 use crate::report;
 
 /// The largest file `load_agent` reads: a snapshot of the largest capacity of the menu.
-pub const MAX_FILE_LEN: usize = snapshot::max_len(STATE_DIM, ACTIONS, 8192);
+pub const MAX_FILE_LEN: usize =
+    snapshot::max_len(STATE_DIM, ACTIONS, CAPACITIES[CAPACITIES.len() - 1]);
 
 /// Stack of the thread that loads and runs a snapshot: a network of the largest capacity is
 /// built on the stack before it is boxed.
@@ -45,55 +47,25 @@ const LOAD_STACK: usize = 64 << 20;
 /// training run with `--seed S`.
 const EVAL_SALT: u64 = 0x5EED_E7A1_0000_0000;
 
-/// `eval`: greedy trials of a saved agent.
-#[derive(Debug, Clone, clap::Args)]
-pub struct EvalArgs {
-    /// The snapshot to evaluate (written by `run --save`).
-    #[arg(long)]
-    pub load: PathBuf,
-    /// Trials to play.
-    #[arg(long, default_value_t = 500)]
-    pub trials: u32,
-    /// Seed of the trials' minefields and of the agent's tie-breaking.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// The field.
-    #[command(flatten)]
-    pub field: FieldArgs,
-    /// Print the result as one JSON object (keys `success`, `hit_mine`, `timeout`, ...).
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// `inspect`: what a snapshot holds.
-#[derive(Debug, Clone, clap::Args)]
-pub struct InspectArgs {
-    /// The snapshot file.
-    pub path: PathBuf,
-    /// Print at most this many rules (all by default).
-    #[arg(long)]
-    pub max_rules: Option<usize>,
-}
-
 /// Writes snapshot `bytes` to `path` atomically, after checking that they load.
-pub fn save_file(path: &Path, bytes: &[u8]) -> Result<SnapshotInfo, CliError> {
+pub fn save_file(path: &Path, bytes: &[u8]) -> Result<SnapshotInfo, Error> {
     let info = snapshot::inspect(bytes)
-        .map_err(|e| CliError(format!("refusing to save a bad snapshot: {e}")))?;
+        .map_err(|e| Error(format!("refusing to save a bad snapshot: {e}")))?;
     report::write_atomic(path, bytes).map_err(|e| {
         let mut tmp = path.as_os_str().to_owned();
         tmp.push(".tmp");
         let _ = std::fs::remove_file(tmp);
-        CliError(format!("cannot write {}: {e}", path.display()))
+        Error(format!("cannot write {}: {e}", path.display()))
     })?;
     Ok(info)
 }
 
 /// Reads a snapshot file (at most [`MAX_FILE_LEN`] bytes).
-pub fn read_file(path: &Path) -> Result<Vec<u8>, CliError> {
-    let at = |e: std::io::Error| CliError(format!("cannot read {}: {e}", path.display()));
+pub fn read_file(path: &Path) -> Result<Vec<u8>, Error> {
+    let at = |e: std::io::Error| Error(format!("cannot read {}: {e}", path.display()));
     let len = std::fs::metadata(path).map_err(at)?.len();
     if len > MAX_FILE_LEN as u64 {
-        return Err(CliError(format!(
+        return Err(Error(format!(
             "{}: {len} bytes is larger than any snapshot host-sim reads ({MAX_FILE_LEN})",
             path.display()
         )));
@@ -101,138 +73,18 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>, CliError> {
     std::fs::read(path).map_err(at)
 }
 
-/// One committed category node, as `f32`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NodeView {
-    /// The state template (sonar readings, their complements, the one-hot bearing).
-    pub state: Vec<f32>,
-    /// The action template.
-    pub action: Vec<f32>,
-    /// The reward template (w1, w2): the node has learned Q values in [w1, 1 − w2].
-    pub reward: [f32; 2],
-    /// The confidence.
-    pub confidence: f32,
-    /// The step at which it last learned.
-    pub last_used: u32,
-}
-
-/// A loaded minefield agent of any scalar and capacity.
-pub trait LoadedAgent: Send {
-    /// Starts a trial (R-FALCON's r_{t−1}).
-    fn begin_trial(&mut self, start_reward: f32) -> Result<(), falcon_core::Error>;
-    /// The agent's greedy move: no exploration, no learning.
-    fn act(
-        &mut self,
-        observation: &Observation,
-        rng: &mut Pcg32,
-    ) -> Result<usize, falcon_core::Error>;
-    /// The committed nodes.
-    fn nodes(&self) -> Vec<NodeView>;
-    /// The network's counters.
-    fn network_stats(&self) -> falcon_core::Stats;
-    /// A TD agent's counters and ε.
-    fn td_state(&self) -> Option<(TdStats, f32)>;
-}
-
-fn views<S: Scalar, const CAP: usize>(
-    net: &falcon_core::Falcon<S, STATE_DIM, ACTIONS, CAP>,
-) -> Vec<NodeView> {
-    net.categories()
-        .iter()
-        .map(|n| NodeView {
-            state: n.state_template().iter().map(|v| v.to_f32()).collect(),
-            action: n.action_template().iter().map(|v| v.to_f32()).collect(),
-            reward: n.reward_template().map(S::to_f32),
-            confidence: n.confidence().to_f32(),
-            last_used: n.last_used(),
-        })
-        .collect()
-}
-
-struct Td<S: Scalar, const CAP: usize>(Box<TdFalcon<S, STATE_DIM, ACTIONS, CAP>>);
-
-impl<S: Scalar + Send, const CAP: usize> LoadedAgent for Td<S, CAP> {
-    fn begin_trial(&mut self, _start_reward: f32) -> Result<(), falcon_core::Error> {
-        Ok(())
-    }
-
-    fn act(
-        &mut self,
-        observation: &Observation,
-        rng: &mut Pcg32,
-    ) -> Result<usize, falcon_core::Error> {
-        self.0
-            .act_greedy(&observation.state, valid(observation), rng)
-    }
-
-    fn nodes(&self) -> Vec<NodeView> {
-        views(self.0.network())
-    }
-
-    fn network_stats(&self) -> falcon_core::Stats {
-        self.0.network().stats()
-    }
-
-    fn td_state(&self) -> Option<(TdStats, f32)> {
-        Some((self.0.stats(), self.0.epsilon()))
-    }
-}
-
-struct Reactive<S: Scalar, const CAP: usize>(Box<RFalcon<S, STATE_DIM, ACTIONS, CAP>>);
-
-impl<S: Scalar + Send, const CAP: usize> LoadedAgent for Reactive<S, CAP> {
-    fn begin_trial(&mut self, start_reward: f32) -> Result<(), falcon_core::Error> {
-        self.0.begin_trial(start_reward)
-    }
-
-    fn act(
-        &mut self,
-        observation: &Observation,
-        rng: &mut Pcg32,
-    ) -> Result<usize, falcon_core::Error> {
-        // R-FALCON's choice is its policy: the best action of the winning node (spec §5).
-        self.0.act(&observation.state, valid(observation), rng)
-    }
-
-    fn nodes(&self) -> Vec<NodeView> {
-        views(self.0.network())
-    }
-
-    fn network_stats(&self) -> falcon_core::Stats {
-        self.0.network().stats()
-    }
-
-    fn td_state(&self) -> Option<(TdStats, f32)> {
-        None
-    }
-}
-
-fn load_with<S: Scalar + Send + 'static, const CAP: usize>(
-    kind: SnapshotKind,
-    bytes: &[u8],
-) -> Result<Box<dyn LoadedAgent>, falcon_core::SnapshotError> {
-    Ok(match kind {
-        SnapshotKind::TdFalcon => Box::new(Td(Box::new(
-            TdFalcon::<S, STATE_DIM, ACTIONS, CAP>::load(bytes)?,
-        ))),
-        _ => Box::new(Reactive(Box::new(
-            RFalcon::<S, STATE_DIM, ACTIONS, CAP>::load(bytes)?,
-        ))),
-    })
-}
-
 /// Checks a snapshot and loads the agent it holds, at the capacity it records if that is in
 /// the menu, else at the smallest capacity of the menu that holds its nodes (the decisions are
 /// the same). Needs a stack of a few MiB for the largest capacities (see [`with_large_stack`]).
-pub fn load_agent(bytes: &[u8]) -> Result<(SnapshotInfo, Box<dyn LoadedAgent>), CliError> {
+pub fn load_agent(bytes: &[u8]) -> Result<(SnapshotInfo, Box<dyn FalconAgent>), Error> {
     let info = snapshot::inspect(bytes)?;
     if info.kind == SnapshotKind::Network {
-        return Err(CliError(
+        return Err(Error(
             "the snapshot holds a bare network without a policy; eval needs an agent".into(),
         ));
     }
     if [info.state, info.action] != [STATE_DIM, ACTIONS] {
-        return Err(CliError(format!(
+        return Err(Error(format!(
             "the snapshot's network has {} state values and {} actions; host-sim reads \
              minefield agents ({STATE_DIM} and {ACTIONS})",
             info.state, info.action
@@ -245,33 +97,31 @@ pub fn load_agent(bytes: &[u8]) -> Result<(SnapshotInfo, Box<dyn LoadedAgent>), 
             .iter()
             .find(|&&c| c >= info.nodes)
             .ok_or_else(|| {
-                CliError(format!(
+                Error(format!(
                     "the snapshot has {} nodes, more than host-sim's largest capacity",
                     info.nodes
                 ))
             })?
     };
-    macro_rules! menu {
-        ($($cap:literal),*) => {
-            match (info.scalar, capacity) {
-                $((ScalarKind::F32, $cap) => load_with::<f32, $cap>(info.kind, bytes),)*
-                $((ScalarKind::I16F16, $cap) => load_with::<I16F16, $cap>(info.kind, bytes),)*
-                _ => return Err(CliError(format!("capacity {capacity} is not compiled in"))),
-            }
-        };
-    }
-    let agent = menu!(16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192)?;
+    let scalar = match info.scalar {
+        snapshot::ScalarKind::F32 => Some(ScalarKind::F32),
+        snapshot::ScalarKind::I16F16 => Some(ScalarKind::Fixed),
+        _ => None,
+    };
+    let agent = scalar
+        .and_then(|scalar| falcon::load(scalar, capacity, info.kind, bytes))
+        .ok_or_else(|| Error(format!("capacity {capacity} is not compiled in")))??;
     Ok((info, agent))
 }
 
 /// Runs `f` on a thread with a large stack (for the largest networks) and returns its result.
 /// A panic of `f` is passed on, not hidden.
-pub fn with_large_stack<T: Send>(f: impl FnOnce() -> T + Send) -> Result<T, CliError> {
+pub fn with_large_stack<T: Send>(f: impl FnOnce() -> T + Send) -> Result<T, Error> {
     std::thread::scope(|scope| {
         let handle = std::thread::Builder::new()
             .stack_size(LOAD_STACK)
             .spawn_scoped(scope, f)
-            .map_err(|e| CliError(format!("cannot start a thread: {e}")))?;
+            .map_err(|e| Error(format!("cannot start a thread: {e}")))?;
         match handle.join() {
             Ok(v) => Ok(v),
             Err(panic) => std::panic::resume_unwind(panic),
@@ -312,11 +162,11 @@ pub struct EvalResult {
 /// the layout of `Minefield::new(field, seed ^ salt)`; later trials continue that stream; the
 /// agent's ties are broken by its own `Pcg32`.
 pub fn evaluate(
-    agent: &mut dyn LoadedAgent,
+    agent: &mut dyn FalconAgent,
     field: FieldConfig,
     trials: u32,
     seed: u64,
-) -> Result<EvalResult, CliError> {
+) -> Result<EvalResult, Error> {
     let field_seed = seed ^ EVAL_SALT;
     let mut env = Minefield::new(field, field_seed)?;
     let mut rng = Pcg32::seed_from_u64(field_seed ^ 0xA5A5_A5A5_5A5A_5A5A);
@@ -328,9 +178,9 @@ pub fn evaluate(
         } else {
             env.reset(None)
         };
-        agent.begin_trial(env.current_reward())?;
+        agent.start_trial(env.current_reward())?;
         let outcome = loop {
-            let action = agent.act(&observation, &mut rng)?;
+            let action = agent.act_greedy(&observation, &mut rng)?;
             let step = env.step(action)?;
             observation = step.observation;
             if let Some(outcome) = step.outcome {
@@ -357,78 +207,26 @@ pub fn evaluate(
     })
 }
 
-/// The `eval` command.
-pub fn eval(args: &EvalArgs) -> Result<(), CliError> {
-    if args.trials == 0 {
-        return Err(CliError("trials must be at least 1".into()));
-    }
-    let field = args.field.config(RewardScheme::Delayed)?;
-    let bytes = read_file(&args.load)?;
-    let (info, result) = with_large_stack(|| -> Result<_, CliError> {
-        let (info, mut agent) = load_agent(&bytes).map_err(|e| at(&args.load, e))?;
-        let result = evaluate(agent.as_mut(), field, args.trials, args.seed)?;
-        Ok((info, result))
-    })??;
-    if args.json {
-        let doc = json!({
-            "snapshot": args.load.display().to_string(),
-            "agent": agent_name(&info),
-            "scalar": info.scalar.name(),
-            "capacity": info.capacity,
-            "nodes": info.nodes,
-            "trials": result.trials,
-            "seed": args.seed,
-            "success": result.success,
-            "hit_mine": result.hit_mine,
-            "timeout": result.timeout,
-            "normalized_step": result.normalized_step,
-        });
-        println!("{}", serde_json::to_string_pretty(&doc)?);
-    } else {
-        println!(
-            "{} ({}, capacity {}, {} nodes) from {}: {} greedy trials, seed {}",
-            agent_name(&info),
-            info.scalar,
-            info.capacity,
-            info.nodes,
-            args.load.display(),
-            result.trials,
-            args.seed
-        );
-        let step = result
-            .normalized_step
-            .map_or_else(|| "-".to_string(), |s| format!("{s:.3}"));
-        println!(
-            "success {:.1}%, hit mine {:.1}%, timeout {:.1}%, normalized step {step}",
-            100.0 * result.success,
-            100.0 * result.hit_mine,
-            100.0 * result.timeout
-        );
-    }
-    Ok(())
-}
-
-/// Prefixes an error with the file it came from.
-fn at(path: &Path, e: CliError) -> CliError {
-    CliError(format!("{}: {}", path.display(), e.0))
-}
-
-/// The `inspect` command.
-pub fn inspect(args: &InspectArgs) -> Result<(), CliError> {
-    let bytes = read_file(&args.path)?;
-    let text = with_large_stack(|| -> Result<String, CliError> {
-        let (info, agent) = load_agent(&bytes).map_err(|e| at(&args.path, e))?;
-        Ok(describe(&args.path, &info, agent.as_ref(), args.max_rules))
-    })??;
-    print!("{text}");
-    Ok(())
+/// Reads the snapshot file at `path` ([`read_file`]), loads the agent it holds ([`load_agent`];
+/// its errors name the file) and runs `f` on it, on a thread with a large stack
+/// ([`with_large_stack`]).
+pub fn with_agent_file<T: Send>(
+    path: &Path,
+    f: impl FnOnce(SnapshotInfo, &mut dyn FalconAgent) -> Result<T, Error> + Send,
+) -> Result<T, Error> {
+    let bytes = read_file(path)?;
+    with_large_stack(|| {
+        let (info, mut agent) =
+            load_agent(&bytes).map_err(|e| Error(format!("{}: {}", path.display(), e.0)))?;
+        f(info, agent.as_mut())
+    })?
 }
 
 /// The report of `inspect`.
 pub fn describe(
     path: &Path,
     info: &SnapshotInfo,
-    agent: &dyn LoadedAgent,
+    agent: &dyn FalconAgent,
     max_rules: Option<usize>,
 ) -> String {
     let mut out = String::new();

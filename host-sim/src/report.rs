@@ -8,14 +8,20 @@
 //! (`success_min`, `success_max`, `nodes_min`, `nodes_max`), evictions and clamp events.
 //! `seconds` is the wall time; `us_per_step` is thread time per sense-act-learn step (the sum of
 //! the runs' times over the total steps), which does not depend on how many runs ran in parallel.
+//! [`config_json`] is the `config` object of `run`'s document.
+//!
+//! [`write_curves`] writes the three learning curves of `run --plot`: the success curve at the
+//! given path, the normalized-step and node curves beside it.
 
 use std::fmt::Write as _;
 use std::io;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 
-use crate::experiment::{BlockSummary, RunResult};
+use crate::error::Error;
+use crate::experiment::{BlockSummary, Experiment, RunResult};
+use crate::options::Reward;
 use crate::plot::{Chart, Point, Series};
 
 /// Timing of an experiment.
@@ -111,6 +117,32 @@ pub fn to_json(config: Value, blocks: &[BlockSummary], timing: &Timing) -> Value
         "steps": timing.steps,
         "seconds": timing.seconds,
         "us_per_step": timing.us_per_step,
+    })
+}
+
+/// The configuration object of the JSON document of `run`.
+pub fn config_json(exp: &Experiment, reward: Reward) -> Value {
+    let p = exp.agent.config.params();
+    json!({
+        "agent": exp.agent.kind,
+        "reward": reward,
+        "trials": exp.trials,
+        "runs": exp.runs,
+        "seed": exp.seed,
+        "block": exp.block,
+        "capacity": exp.agent.capacity,
+        "size": exp.field.size,
+        "mines": exp.field.mines,
+        "max_steps": exp.field.max_steps,
+        "scalar": exp.agent.scalar,
+        "discount": p.td.discount,
+        "td_learning_rate": p.td.learning_rate,
+        "readout": format!("{:?}", p.td.readout),
+        "success_value": p.td.success_value,
+        "vigilance": p.vigilance,
+        "choice": p.choice,
+        "contribution": p.contribution,
+        "capacity_policy": format!("{:?}", p.on_capacity),
     })
 }
 
@@ -227,4 +259,37 @@ pub fn chart(title: &str, curve: Curve, series: &[(String, &[BlockSummary])]) ->
         })
         .collect();
     c
+}
+
+/// Writes the three learning curves: the success curve at `path`, the others beside it (`-` and
+/// the curve's [`Curve::stem`] added to the file name). Returns the paths written.
+pub fn write_curves(
+    path: &Path,
+    title: &str,
+    series: &[(String, &[BlockSummary])],
+) -> Result<Vec<PathBuf>, Error> {
+    let mut written = Vec::new();
+    for curve in Curve::ALL {
+        let target = if curve == Curve::Success {
+            path.to_path_buf()
+        } else {
+            sibling(path, curve.stem())
+        };
+        chart(title, curve, series).write(&target)?;
+        written.push(target);
+    }
+    Ok(written)
+}
+
+/// `dir/name.ext` becomes `dir/name-suffix.ext`.
+fn sibling(path: &Path, suffix: &str) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!("{stem}-{suffix}.{ext}"))
 }

@@ -51,7 +51,7 @@ use minefield::{ACTIONS, Observation, Step};
 use rand_pcg::Pcg32;
 
 use super::{Activation, Mlp, STATE_INPUTS, Successor, valid_values};
-use crate::agents::{Learner, LearnerStats};
+use crate::learner::{Learner, LearnerStats};
 
 /// Network inputs: state inputs, then the one-hot action.
 pub const INPUTS: usize = STATE_INPUTS + ACTIONS;

@@ -34,8 +34,7 @@
 //! - **No allocation per step.** Weights, momentum terms and scratch buffers are allocated once.
 //!
 //! For the `paper` report, [`model_size`] gives each baseline's size (hidden units, parameters or
-//! table entries), [`params_json`] its parameters for a JSON document, and
-//! [`first_block_reaching`] the end of the first block of one run whose success reaches a level.
+//! table entries), and [`params_json`] its parameters for a JSON document.
 //! The baselines compute in `f64` whatever `--scalar` says, and have no snapshot format.
 
 pub mod bpq;
@@ -47,8 +46,8 @@ use falcon_core::policy::uniform01;
 use minefield::{ACTIONS, BEARINGS, Observation, Outcome, SONARS, Step};
 use rand_pcg::Pcg32;
 
-use crate::agents::{AgentKind, AgentSpec, Learner};
-use crate::experiment::BlockStats;
+use crate::agents::{AgentKind, AgentSpec};
+use crate::learner::Learner;
 
 pub use bpq::{BpQ, BpqParams};
 pub use ndp::{CriticInput, DirectNdp, NdpParams};
@@ -152,14 +151,6 @@ pub fn params_json(kind: AgentKind, config: &Config) -> Option<serde_json::Value
         AgentKind::R | AgentKind::Q | AgentKind::Bq | AgentKind::S | AgentKind::Bs => return None,
     };
     Some(value)
-}
-
-/// The last trial of the first block of one run whose success reaches `level` (e.g. 0.9).
-pub fn first_block_reaching(blocks: &[BlockStats], level: f64) -> Option<u32> {
-    blocks
-        .iter()
-        .find(|b| b.success >= level)
-        .map(|b| b.last_trial)
 }
 
 /// The symmetric sigmoid `f(z) = 2/(1 + e^(−z)) − 1 = tanh(z/2)`, with values in `(−1, 1)`
@@ -676,18 +667,6 @@ mod tests {
                 .iter()
                 .all(|&k| params_json(k, &config).is_none())
         );
-    }
-
-    #[test]
-    fn first_block_reaching_finds_the_first() {
-        let block = |last_trial, success| BlockStats {
-            last_trial,
-            success,
-            ..BlockStats::default()
-        };
-        let blocks = [block(200, 0.5), block(400, 0.91), block(600, 0.95)];
-        assert_eq!(first_block_reaching(&blocks, 0.9), Some(400));
-        assert_eq!(first_block_reaching(&blocks, 0.99), None);
     }
 
     #[test]

@@ -72,7 +72,7 @@ use super::{
     Mlp, STATE_INPUTS, Successor, state_inputs, symmetric_sigmoid, symmetric_sigmoid_slope,
     valid_values,
 };
-use crate::agents::{Learner, LearnerStats};
+use crate::learner::{Learner, LearnerStats};
 
 /// Critic inputs: the state, then the five action values.
 pub const CRITIC_INPUTS: usize = STATE_INPUTS + ACTIONS;

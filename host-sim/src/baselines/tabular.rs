@@ -45,7 +45,7 @@ use minefield::{ACTIONS, BEARINGS, Observation, SONARS, Step};
 use rand_pcg::Pcg32;
 
 use super::{Successor, valid_values};
-use crate::agents::{Learner, LearnerStats};
+use crate::learner::{Learner, LearnerStats};
 
 /// The parameters of [`TabularQ`].
 #[derive(Debug, Clone, Copy, PartialEq)]

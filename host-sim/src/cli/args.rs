@@ -1,0 +1,119 @@
+//! The argument groups the subcommands share, and the experiment they describe.
+//!
+//! [`ProtocolArgs`] (the protocol, the number type and the capacity) and [`FieldArgs`] (the
+//! minefield) are defined here; the reward setting and the options of the spec's open
+//! questions are defined below the command line (`crate::options`), because the work modules use
+//! them too, and re-exported here with the others. [`experiment`] checks them all and builds the
+//! [`Experiment`] the runner executes.
+
+use clap::Args;
+use minefield::Config as FieldConfig;
+
+pub use crate::options::{CapacityPolicyArg, OptionArgs, Readout, Reward};
+
+use crate::agents::{AgentKind, AgentSpec, CAPACITIES, DEFAULT_CAPACITY, ScalarKind};
+use crate::error::Error;
+use crate::experiment::Experiment;
+
+/// The task and protocol options shared by the commands.
+#[derive(Debug, Clone, Args)]
+pub struct ProtocolArgs {
+    /// Trials per run.
+    #[arg(long, default_value_t = 3000)]
+    pub trials: u32,
+    /// Independent runs.
+    #[arg(long, default_value_t = 10)]
+    pub runs: u32,
+    /// Experiment seed; run k uses seeds derived from it and k only.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Trials per block.
+    #[arg(long, default_value_t = 200)]
+    pub block: u32,
+    /// The number type of the network.
+    #[arg(long, value_enum, default_value_t = ScalarKind::F32)]
+    pub scalar: ScalarKind,
+    /// Maximum committed nodes, one of 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192.
+    #[arg(long, default_value_t = DEFAULT_CAPACITY)]
+    pub capacity: usize,
+    /// The field.
+    #[command(flatten)]
+    pub field: FieldArgs,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The minefield's geometry (spec §7), shared by the commands that play it.
+#[derive(Debug, Clone, Args)]
+pub struct FieldArgs {
+    /// Side of the square field.
+    #[arg(long, default_value_t = 16)]
+    pub size: u8,
+    /// Mines per trial.
+    #[arg(long, default_value_t = 10)]
+    pub mines: u16,
+    /// Moves before a timeout.
+    #[arg(long, default_value_t = 30)]
+    pub max_steps: u16,
+}
+
+impl Default for FieldArgs {
+    /// The paper's field: 16 x 16, 10 mines, 30 moves.
+    fn default() -> Self {
+        Self {
+            size: 16,
+            mines: 10,
+            max_steps: 30,
+        }
+    }
+}
+
+impl FieldArgs {
+    /// The task with reward scheme `reward`, validated.
+    pub fn config(&self, reward: minefield::RewardScheme) -> Result<FieldConfig, Error> {
+        let field = FieldConfig {
+            size: self.size,
+            mines: self.mines,
+            max_steps: self.max_steps,
+            reward,
+        };
+        field.validate()?;
+        Ok(field)
+    }
+}
+
+/// Builds and validates the experiment of one agent in one reward setting.
+pub fn experiment(
+    kind: AgentKind,
+    reward: Reward,
+    protocol: &ProtocolArgs,
+    options: &OptionArgs,
+) -> Result<Experiment, Error> {
+    let mut params = reward.preset();
+    options.apply(&mut params);
+    let config = params.check()?;
+    if !CAPACITIES.contains(&protocol.capacity) {
+        return Err(Error(format!(
+            "capacity {} is not compiled in; choose one of {CAPACITIES:?}",
+            protocol.capacity
+        )));
+    }
+    let field = protocol.field.config(reward.scheme())?;
+    if protocol.trials == 0 || protocol.runs == 0 || protocol.block == 0 {
+        return Err(Error("trials, runs and block must be at least 1".into()));
+    }
+    Ok(Experiment {
+        agent: AgentSpec {
+            kind,
+            config,
+            capacity: protocol.capacity,
+            scalar: protocol.scalar,
+        },
+        field,
+        trials: protocol.trials,
+        runs: protocol.runs,
+        seed: protocol.seed,
+        block: protocol.block,
+    })
+}

@@ -1,0 +1,61 @@
+//! `bench`: the core's step against the reference and a roofline (`crate::bench`).
+
+use serde_json::json;
+
+use crate::bench::measure;
+use crate::error::Error;
+use crate::report::write_atomic;
+
+/// Options of `bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// Committed nodes of the benchmarked network (at most 2048).
+    #[arg(long, default_value_t = 256)]
+    pub nodes: usize,
+    /// Timed steps of the core (the reference gets a tenth, at least one batch).
+    #[arg(long, default_value_t = 20_000)]
+    pub steps: usize,
+    /// Seed of the growing run.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write the results as JSON.
+    #[arg(long)]
+    pub json: Option<std::path::PathBuf>,
+}
+
+/// The `bench` command.
+pub fn bench(args: &BenchArgs) -> Result<(), Error> {
+    let r = measure(args.nodes, args.steps, args.seed)?;
+    let speedup = r.reference_ns_per_step / r.core_ns_per_step;
+    let ratio = r.core_ns_per_step / r.roofline_ns_per_step;
+    println!(
+        "network of {} committed nodes (BQ-FALCON, f32, grown on the minefield)",
+        r.nodes
+    );
+    println!("  core step        {:>10.0} ns", r.core_ns_per_step);
+    println!(
+        "  reference step   {:>10.0} ns   (core is {speedup:.1}x faster)",
+        r.reference_ns_per_step
+    );
+    println!(
+        "  roofline pass    {:>10.0} ns   (core step = {ratio:.2} roofline passes)",
+        r.roofline_ns_per_step
+    );
+    println!(
+        "  minefield step   {:>10.0} ns   (included in both step times)",
+        r.env_ns_per_step
+    );
+    if let Some(path) = &args.json {
+        let doc = json!({
+            "nodes": r.nodes,
+            "core_ns_per_step": r.core_ns_per_step,
+            "reference_ns_per_step": r.reference_ns_per_step,
+            "roofline_ns_per_step": r.roofline_ns_per_step,
+            "env_ns_per_step": r.env_ns_per_step,
+            "speedup_vs_reference": speedup,
+            "ratio_to_roofline": ratio,
+        });
+        write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    }
+    Ok(())
+}

@@ -1,0 +1,81 @@
+//! The command line: the parser, the dispatch to one thin module per subcommand (`run`, `paper`,
+//! `compare`, `eval`, `inspect`, `bench`, `capacity-sweep`, and with no subcommand the headline
+//! experiment), and what they share: the argument groups and the experiment they describe
+//! ([`args`]), and the progress bar ([`progress`]).
+//!
+//! Each subcommand's module holds its arguments and the glue that calls the work, which lives
+//! below the command line (`crate::experiment`, `crate::report`, `crate::persist`,
+//! `crate::paper`, `crate::sweep`, `crate::bench`, `crate::compare`); nothing below imports this
+//! module. `compare`'s arguments and glue are still in `crate::compare`.
+//!
+//! Every error prints one line on stderr (`error: <text>`, [`Error`]) and exits with status 2.
+
+pub mod args;
+pub mod bench;
+pub mod capacity_sweep;
+pub mod eval;
+pub mod headline;
+pub mod inspect;
+pub mod paper;
+pub mod progress;
+pub mod run;
+
+use clap::{Parser, Subcommand};
+
+pub use args::{
+    CapacityPolicyArg, FieldArgs, OptionArgs, ProtocolArgs, Readout, Reward, experiment,
+};
+
+use crate::error::Error;
+
+/// FALCON / TD-FALCON on the minefield navigation task of Tan, Lu & Xiao (2008).
+#[derive(Debug, Parser)]
+#[command(version, about, long_about = None)]
+pub struct Cli {
+    /// What to do; with none, the headline experiment (BQ-FALCON, delayed reward, 3000 trials x
+    /// 10 runs).
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one agent on the minefield and print one row per block.
+    Run(run::RunArgs),
+    /// Every agent in both reward settings: a Markdown report and the paper's figures.
+    Paper(paper::PaperArgs),
+    /// Run the core and the f64 reference implementation in lockstep and compare them.
+    Compare(crate::compare::CompareArgs),
+    /// Play greedy trials with a saved agent (no learning) and report its success rate.
+    Eval(eval::EvalArgs),
+    /// Describe a saved agent: parameters, nodes, a confidence histogram, its rules.
+    Inspect(inspect::InspectArgs),
+    /// Time the core's step against the reference implementation and a roofline.
+    Bench(bench::BenchArgs),
+    /// Success, nodes, evictions and drops at capacities 16 to 256 and unconstrained, both
+    /// scalars: a Markdown table and JSON.
+    CapacitySweep(capacity_sweep::SweepArgs),
+}
+
+/// Runs the program; returns the process exit status.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Run(args)) => run::run(&args),
+        Some(Command::Paper(args)) => paper::paper(&args),
+        Some(Command::Compare(args)) => crate::compare::compare(&args),
+        Some(Command::Eval(args)) => eval::eval(&args),
+        Some(Command::Inspect(args)) => inspect::inspect(&args),
+        Some(Command::Bench(args)) => bench::bench(&args),
+        Some(Command::CapacitySweep(args)) => capacity_sweep::sweep(&args),
+        None => headline::headline(),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(Error(msg)) => {
+            eprintln!("error: {msg}");
+            2
+        }
+    }
+}

@@ -1,0 +1,136 @@
+//! The experiment's setting and options as the command line names them, and the parameters they
+//! make: the reward setting with its parameter preset ([`Reward`]), and the options of the
+//! spec's open questions (§11, [`OptionArgs`]) applied on top of it.
+//!
+//! These are shared by the command line (`crate::cli`) and the work below it (the `paper`
+//! report's tables are keyed by [`Reward`]; `compare` translates the same options), so they live
+//! below `cli`, which re-exports them with its other argument groups.
+
+use clap::{Args, ValueEnum};
+use falcon_core::{CapacityPolicy, Params, QReadout, SarsaMode};
+use minefield::RewardScheme;
+
+/// The reward scheme of the task (spec §7.5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Reward {
+    /// Utility 1/(1 + distance) at every step.
+    Immediate,
+    /// 1 at the target, 0 otherwise.
+    Delayed,
+}
+
+impl Reward {
+    /// The setting's name in labels and headings: `immediate`, `delayed`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Immediate => "immediate",
+            Self::Delayed => "delayed",
+        }
+    }
+
+    /// The minefield's reward scheme.
+    pub fn scheme(self) -> RewardScheme {
+        match self {
+            Self::Immediate => RewardScheme::Immediate,
+            Self::Delayed => RewardScheme::Delayed,
+        }
+    }
+
+    /// The parameter preset of the setting (spec §2, §11 item 8).
+    pub fn preset(self) -> Params {
+        match self {
+            Self::Immediate => Params::immediate_reward(),
+            Self::Delayed => Params::delayed_reward(),
+        }
+    }
+}
+
+/// How a reward template is read as Q (spec §11 item 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Readout {
+    /// The first component (default).
+    First,
+    /// w1 / (w1 + w2).
+    Ratio,
+    /// (w1 + 1 − w2) / 2.
+    Centroid,
+}
+
+/// What a full network does with a new category (spec §8; `falcon_core::CapacityPolicy`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CapacityPolicyArg {
+    /// Evict the redundant node of the closest compatible pair, or merge the pattern into its
+    /// closest compatible node (default).
+    Redundant,
+    /// Evict the node of lowest confidence (spec §8 item 3).
+    Confidence,
+    /// Drop the pattern (the reference code).
+    Refuse,
+}
+
+impl CapacityPolicyArg {
+    /// The core's policy.
+    pub fn policy(self) -> CapacityPolicy {
+        match self {
+            Self::Redundant => CapacityPolicy::EvictRedundant,
+            Self::Confidence => CapacityPolicy::EvictLowestConfidence,
+            Self::Refuse => CapacityPolicy::RefuseToLearn,
+        }
+    }
+}
+
+/// Options of the spec's open ambiguities (§11), to measure them. The default is the presets'
+/// choice for every one.
+#[derive(Debug, Clone, Default, Args)]
+pub struct OptionArgs {
+    /// Discount factor γ (default: 0.9 delayed, 0.5 immediate; the paper prints 0.1 for immediate).
+    #[arg(long)]
+    pub discount: Option<f32>,
+    /// Q readout of a reward template.
+    #[arg(long, value_enum)]
+    pub readout: Option<Readout>,
+    /// Next-state value M after reaching the target (default 1; the textbook value is 0).
+    #[arg(long)]
+    pub success_value: Option<f32>,
+    /// SARSA draws a' for the target only and re-selects at the next step (the reference code).
+    #[arg(long)]
+    pub independent_sarsa: bool,
+    /// Overwrite a node on a perfect state match that fails another channel (the reference code).
+    #[arg(long)]
+    pub overwrite: bool,
+    /// R-FALCON learns only on terminal steps (the paper's reading of the delayed setting).
+    #[arg(long)]
+    pub terminal_only: bool,
+    /// What a full network does with a new category (default: redundant).
+    #[arg(long, value_enum)]
+    pub capacity_policy: Option<CapacityPolicyArg>,
+}
+
+impl OptionArgs {
+    /// Applies the options that are set to `p`; the others leave it as it is.
+    pub fn apply(&self, p: &mut Params) {
+        if let Some(d) = self.discount {
+            p.td.discount = d;
+        }
+        if let Some(r) = self.readout {
+            p.td.readout = match r {
+                Readout::First => QReadout::FirstComponent,
+                Readout::Ratio => QReadout::Ratio,
+                Readout::Centroid => QReadout::Centroid,
+            };
+        }
+        if let Some(v) = self.success_value {
+            p.td.success_value = v;
+        }
+        if self.independent_sarsa {
+            p.td.sarsa = SarsaMode::Independent;
+        }
+        p.overwrite_on_perfect_state_match |= self.overwrite;
+        p.reactive.learn_on_terminal_only |= self.terminal_only;
+        if let Some(c) = self.capacity_policy {
+            p.on_capacity = c.policy();
+        }
+    }
+}
