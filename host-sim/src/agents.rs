@@ -86,8 +86,8 @@ pub enum ScalarKind {
 }
 
 /// The default capacity: above what the unconstrained networks reach in the paper's protocol
-/// (3000 trials): 660-980 nodes for TD-FALCON with delayed reward (spec §12), and about 4500 for
-/// R-FALCON with delayed reward, whose penalty nodes keep growing (measured).
+/// (3000 trials), so that the default runs are unconstrained (the node counts are in
+/// `docs/capacity.md`).
 pub const DEFAULT_CAPACITY: usize = 8192;
 
 /// What to build: the agent, its validated parameters and the capacity.

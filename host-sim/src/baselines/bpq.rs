@@ -8,7 +8,7 @@
 //! | output | 1 unit, Q(s, a) / (1 + γ) | \[S\] one output; the scale is ours (module `baselines`) |
 //! | units | symmetric sigmoid `2/(1 + e^(−z)) − 1` on hidden and output units | \[S\]; the form is the lab's |
 //! | biases | on hidden and output units | \[R\] the lab's BP layers carry a bias unit |
-//! | learning rate η | **0.1** | \[S\] gives 0.3, the best of 0.1–0.3 *in the paper's implementation*; here 0.3 fails in most runs, see below |
+//! | learning rate η | **0.1** | \[S\] gives 0.3, the best of 0.1–0.3 *in the paper's implementation*; here 0.3 fails in most runs (`docs/experiments.md`) |
 //! | momentum | 0.5 | \[S\] |
 //! | initial weights | uniform in [−0.5, 0.5] | \[S\] |
 //! | training | one online gradient step per sense-act-learn step on ½(target − output)² | \[S\]\[R\] |
@@ -16,26 +16,9 @@
 //! | discount γ | the config's: 0.9 delayed, 0.5 immediate | \[R\] the lab's BP-Q port uses the same pair |
 //! | policy | ε-greedy over the valid actions, ε 0.5 → −0.00001 per trial → floor 0.005 | \[S\]\[R\] |
 //!
-//! **Measured** (10 runs x 60 000 trials, seed 1, 200-trial blocks): the end of the first block
-//! where the success averaged over runs reaches 90%; in brackets how many runs reach 90% in some
-//! block and the mean of their first such block; then the mean success of the last block.
-//!
-//! | variant | delayed reward | immediate reward |
-//! |---|---|---|
-//! | these defaults (η 0.1) | 31 000 (10/10, 26 420), 97.4% | 45 000 (10/10, 37 400), 95.5% |
-//! | η 0.3 (the paper's value) | not within 60 000 (4/10, 47 800), 52.6% | not within 60 000 (1/10, 58 600), 20.4% |
-//! | η 0.3, logistic units | 38 800 (10/10, 35 300), 97.2% | 32 200 (10/10, 27 600), 94.2% |
-//! | α = 1 (train toward the return itself) | 43 400 (10/10, 36 280), 94.9% | not within 60 000 (3/10, 44 470), 67.8% |
-//!
-//! With η 0.3 the failing runs never separate the actions: their weights stay at the initial
-//! magnitude (|w| ≤ 0.6 after 60 000 trials) and the five Q values of a state stay within a few
-//! hundredths of each other, as if the network only remembered its latest targets; with η 0.1
-//! the weights grow (|w| up to 2.2 by trial 30 000) and the moves separate. A logistic unit's
-//! slope is at most 1/4 against the symmetric unit's 1/2, so the same η moves the weights 2 to
-//! 4 times less; with logistic units the paper's η 0.3 learns in every run. The lab's BP code
-//! has the layout and parameter names (η 0.25, momentum α 0.5, gain) of the classic BPN program,
-//! whose units are logistic; that may be why 0.3 was best there. [`Activation::Logistic`] and
-//! [`BpqParams::learning_rate`] give both variants.
+//! Why η is 0.1 and not the paper's 0.3, with the runs of both and of logistic units, is
+//! measured in `docs/experiments.md` (section BP-Q). [`Activation::Logistic`] and
+//! [`BpqParams::learning_rate`] give the paper's variants.
 //!
 //! Per step the network evaluates every valid action of the current state (to act) and of the
 //! next state (for the max), then trains on the executed pair. The state part of the hidden

@@ -39,26 +39,15 @@
 //! | initial weights | uniform in [−1, 1] | \[R\] lab DNDP |
 //! | `N_c`, `T_c`, `N_a`, `T_a` | 10, 0.05, 20, 0.005 | \[R\] lab DNDP (Si et al.'s code: 50, 0.05, 100, 0.005) |
 //! | `U_c` | 1 (the top of the critic's output range) | \[R\] lab `rs = 1`; \[Si\] `U_c` |
-//! | learning rates | critic 0.1, action 0.1, constant | ours; measured against alternatives, see below |
+//! | learning rates | critic 0.1, action 0.1, constant | ours; measured against alternatives (`docs/experiments.md`) |
 //! | discount γ | the config's: 0.9 delayed, 0.5 immediate | ours (the lab's DNDP used 0.95) |
 //! | critic input when it learns | the executed move, ±1 one-hot | \[R\] the lab's `act`; [`CriticInput::ActionOutputs`] (Si's) measured as the alternative |
 //! | value scale | `J = (1 + γ) × critic output` | ours (module `baselines`) |
 //!
 //! The paper reports that direct NDP converges only in some runs: the action network's outputs
-//! saturate at ±1, which stops its learning. This implementation shows the same. With delayed
-//! reward, 10 runs x 60 000 trials (seed 1): 2 of 10 runs reach 90% success in a 200-trial block
-//! (first at trials 13 400 and 27 600; their last blocks 87% and 97%); the other eight end
-//! between 0.5% and 80% (best blocks 28-84%); the last block averages 42% over all ten. With immediate reward, 0 of 10 (best blocks
-//! 11-88%, last block 30% on average). In a run that does not converge, after 10 000
-//! trials about 80% of the action outputs are beyond ±0.99 and the action network's choice is
-//! the critic's best move in only 60-70% of the steps.
-//!
-//! Alternatives, delayed reward, runs 0-3 of the same seeds x 30 000 trials (mean of the last
-//! block; range of the runs' best blocks): these defaults 31% (28-75%); the critic fed the
-//! action outputs also when it learns (Si's original) 13% (17-58%); both learning rates 0.02
-//! 10% (14-71%); the lab's decaying rates 18% (9-78%); action rate 0.02 14% (6-65%); ε-greedy
-//! exploration with the FALCON schedule (2 runs x 20 000) 25%. None of these runs reached 90%
-//! within 30 000 trials.
+//! saturate at ±1, which stops its learning. This implementation shows the same; the runs, and
+//! the alternatives to the learning rates and the critic's input that were measured, are in
+//! `docs/experiments.md` (section Direct NDP).
 //!
 //! The initial weights are drawn on the first `act`: the action network (hidden layer row by row,
 //! then output layer), then the critic the same way.

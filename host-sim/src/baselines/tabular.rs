@@ -13,28 +13,14 @@
 //! | item | value | source |
 //! |---|---|---|
 //! | levels `L` | 3 | ours (see above) |
-//! | learning rate α | 0.1 | ours: the state is aliased (the same quantized state covers many layouts and distances), so its values are averages of noisy returns and want a small step; TD-FALCON's α 0.5 oscillates, see below |
+//! | learning rate α | 0.1 | ours: the state is aliased (the same quantized state covers many layouts and distances), so its values are averages of noisy returns and want a small step; TD-FALCON's α 0.5 oscillates (`docs/experiments.md`) |
 //! | discount γ | the config's: 0.9 delayed, 0.5 immediate | spec §2 |
 //! | initial Q | the config's `initial_q`, 0.5 | Table II's Q of an uncommitted node |
 //! | update | `Q(s,a) += α·(r + γ·max_{a' valid} Q(s',a') − Q(s,a))`; `r + γ·M` after a terminal step | Watkins; M as for TD-FALCON |
 //! | policy | the config's: ε-greedy 0.5 → −0.0005 per trial → 0.005 | the FALCON agents' schedule |
 //!
-//! **Measured** (10 runs x 60 000 trials, seed 1, 200-trial blocks): the end of the first block
-//! where the success averaged over runs reaches 90%; in brackets the mean over runs of each
-//! run's first block at 90% (every run reaches it in every variant unless said); then the mean
-//! success of the last block.
-//!
-//! | variant | entries | delayed reward | immediate reward |
-//! |---|---|---|---|
-//! | these defaults (L 3, α 0.1) | 9720 | 1400 (1300), 96.1% | 33 000 (5860), 85.7% |
-//! | L 2 | 1280 | 1000 (880), 98.7% | 21 600 (2420), 86.2% |
-//! | L 4 | 40 960 | 5000 (3240), 95.8% | not within 60 000 (24 000), 82.4% |
-//! | α 0.5 | 9720 | 8800 (3740), 91.6% | not within 60 000 (20 160), 71.9% |
-//! | BP-Q's ε decay 0.00001 | 9720 | 30 600 (23 840), 99.2% | 43 200 (30 740), 84.5% |
-//!
-//! With immediate reward the table learns fast but does not hold 90%: it does not see the
-//! distance to the target, and circling near the target earns utility rewards, so 10-15% of the
-//! late trials time out.
+//! The runs of these defaults and of the variants (levels, α, ε decay) are in
+//! `docs/experiments.md` (section Tabular Q-learning).
 //!
 //! The learner draws random numbers only for its decisions. `LearnerStats::nodes` reports the
 //! number of table entries updated at least once.
