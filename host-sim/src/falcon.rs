@@ -317,3 +317,288 @@ fn snapshot_bytes(
     buf.truncate(n);
     Ok(Some(buf))
 }
+
+#[cfg(test)]
+mod tests {
+    use falcon_core::Config;
+    use fixed::types::I16F16;
+    use minefield::{Config as FieldConfig, Minefield};
+    use rand_core::SeedableRng;
+
+    use super::*;
+    use crate::agents::AgentKind;
+
+    const CAP: usize = 16;
+    const TRIALS: u32 = 60;
+
+    fn env(seed: u64) -> Minefield {
+        Minefield::new(FieldConfig::default(), seed).expect("the paper's field")
+    }
+
+    /// The spec of `kind` at capacity [`CAP`] (small, so that the capacity policy acts).
+    fn spec(kind: AgentKind, params: Params, scalar: ScalarKind) -> AgentSpec {
+        AgentSpec {
+            kind,
+            config: params.check().unwrap(),
+            capacity: CAP,
+            scalar,
+        }
+    }
+
+    /// `trials` learning trials of `learner` as the runner plays them; the moves.
+    fn train(learner: &mut dyn Learner, seed: u64) -> Vec<usize> {
+        let (mut env, mut rng) = (env(seed), Pcg32::seed_from_u64(seed ^ 1));
+        let mut moves = Vec::new();
+        for t in 0..TRIALS {
+            let mut obs = if t == 0 {
+                env.observation()
+            } else {
+                env.reset(None)
+            };
+            learner.begin_trial(env.current_reward());
+            loop {
+                let a = learner.act(&obs, &mut rng);
+                moves.push(a);
+                let step = env.step(a).unwrap();
+                learner.learn(&step, &mut rng);
+                obs = step.observation;
+                if step.outcome.is_some() {
+                    break;
+                }
+            }
+            learner.end_trial();
+        }
+        moves
+    }
+
+    fn mask(obs: &Observation) -> ActionSet {
+        ActionSet::from_mask(u32::from(obs.valid))
+    }
+
+    /// The same trials through the bare core agent, with the outcomes written out as the
+    /// module documents them; the moves and the merges.
+    fn train_td<S: Scalar>(
+        agent: &mut TdFalcon<S, STATE_DIM, ACTIONS, CAP>,
+        seed: u64,
+    ) -> (Vec<usize>, u32) {
+        let (mut env, mut rng) = (env(seed), Pcg32::seed_from_u64(seed ^ 1));
+        let (mut moves, mut merges) = (Vec::new(), 0);
+        for t in 0..TRIALS {
+            let mut obs = if t == 0 {
+                env.observation()
+            } else {
+                env.reset(None)
+            };
+            loop {
+                let a = agent.act(&obs.state, mask(&obs), &mut rng).unwrap();
+                moves.push(a);
+                let step = env.step(a).unwrap();
+                let o = &step.observation;
+                let next = match step.outcome {
+                    Some(Outcome::Target) => Next::Success,
+                    Some(Outcome::Mine) => Next::Failure,
+                    Some(Outcome::Timeout) => Next::Truncated {
+                        state: &o.state,
+                        valid: mask(o),
+                    },
+                    None => Next::Continue {
+                        state: &o.state,
+                        valid: mask(o),
+                    },
+                };
+                let report = agent.learn(step.reward, next, &mut rng).unwrap();
+                merges += u32::from(matches!(report.outcome, LearnOutcome::Merged { .. }));
+                if step.outcome.is_some() {
+                    break;
+                }
+                obs = step.observation;
+            }
+            agent.end_trial();
+        }
+        (moves, merges)
+    }
+
+    fn train_reactive<S: Scalar>(
+        agent: &mut RFalcon<S, STATE_DIM, ACTIONS, CAP>,
+        seed: u64,
+    ) -> (Vec<usize>, u32) {
+        let (mut env, mut rng) = (env(seed), Pcg32::seed_from_u64(seed ^ 1));
+        let (mut moves, mut merges) = (Vec::new(), 0);
+        for t in 0..TRIALS {
+            let mut obs = if t == 0 {
+                env.observation()
+            } else {
+                env.reset(None)
+            };
+            agent.begin_trial(env.current_reward()).unwrap();
+            loop {
+                let a = agent.act(&obs.state, mask(&obs), &mut rng).unwrap();
+                moves.push(a);
+                let step = env.step(a).unwrap();
+                let report = agent.learn(step.reward, step.terminated).unwrap();
+                merges += u32::from(matches!(report.outcome, Some(LearnOutcome::Merged { .. })));
+                if step.outcome.is_some() {
+                    break;
+                }
+                obs = step.observation;
+            }
+        }
+        (moves, merges)
+    }
+
+    fn expected_stats<S: Scalar>(
+        net: &Falcon<S, STATE_DIM, ACTIONS, CAP>,
+        clamps: u32,
+        merges: u32,
+    ) -> LearnerStats {
+        let s = net.stats();
+        LearnerStats {
+            nodes: net.len(),
+            evictions: s.evictions,
+            drops: s.drops,
+            clamps,
+            merges,
+        }
+    }
+
+    /// Greedy moves on fresh trials of another seed, ties broken by the same stream.
+    fn greedy(mut act: impl FnMut(&Observation, &mut Pcg32) -> usize) -> Vec<usize> {
+        let (mut env, mut rng) = (env(77), Pcg32::seed_from_u64(78));
+        let mut moves = Vec::new();
+        for _ in 0..5 {
+            let mut obs = env.reset(None);
+            loop {
+                let a = act(&obs, &mut rng);
+                moves.push(a);
+                let step = env.step(a).unwrap();
+                if step.outcome.is_some() {
+                    break;
+                }
+                obs = step.observation;
+            }
+        }
+        moves
+    }
+
+    fn config_with(rule: falcon_core::TdRule) -> Config {
+        let mut p = Params::delayed_reward();
+        p.td.rule = rule;
+        p.check().unwrap()
+    }
+
+    /// The TD-FALCON wrapper is the core agent with the kind's rule: the same moves and the
+    /// same counters while it trains, the same bytes when saved; loaded back, the same nodes,
+    /// counters and greedy moves.
+    #[test]
+    fn the_td_wrapper_is_the_core_agent() {
+        let kind = AgentKind::S;
+        let mut learner = new(&spec(kind, Params::delayed_reward(), ScalarKind::Fixed)).unwrap();
+        let moves = train(learner.as_mut(), 5);
+        let config = config_with(kind.td_rule().unwrap());
+        let mut core = Box::new(TdFalcon::<I16F16, STATE_DIM, ACTIONS, CAP>::new(&config));
+        let (core_moves, merges) = train_td(&mut core, 5);
+        assert_eq!(moves, core_moves);
+        assert_eq!(core.network().len(), CAP, "the network filled up");
+        assert!(
+            core.network().stats().evictions > 0 && merges > 0,
+            "the policy acted"
+        );
+        let stats = expected_stats(core.network(), core.stats().clamps, merges);
+        assert_eq!(learner.stats(), stats);
+        assert!(
+            learner
+                .td_state()
+                .is_some_and(|(s, e)| s == core.stats() && e == core.epsilon())
+        );
+        assert_eq!(learner.network_stats(), core.network().stats());
+        assert!(
+            learner.start_trial(2.0).is_ok(),
+            "TD-FALCON has no start reward"
+        );
+
+        let bytes = learner.snapshot().unwrap().unwrap();
+        let mut buf = vec![0; core.snapshot_len()];
+        assert_eq!(bytes, core.save(&mut buf).unwrap());
+        let mut loaded = load(ScalarKind::Fixed, CAP, SnapshotKind::TdFalcon, &bytes)
+            .unwrap()
+            .unwrap();
+        assert_eq!(loaded.nodes(), learner.nodes());
+        assert_eq!(loaded.nodes().len(), CAP);
+        let first = &loaded.nodes()[0];
+        let node = &core.network().categories()[0];
+        assert_eq!(first.confidence, node.confidence().to_f32());
+        assert_eq!(first.reward, node.reward_template().map(I16F16::to_f32));
+        assert_eq!(first.state.len(), STATE_DIM);
+        assert_eq!(first.action.len(), ACTIONS);
+        assert_eq!(first.last_used, node.last_used());
+        assert_eq!(loaded.network_stats(), core.network().stats());
+        assert_eq!(loaded.td_state(), learner.td_state());
+        assert_eq!(
+            loaded.stats().merges,
+            0,
+            "a loaded agent has merged nothing yet"
+        );
+        let played = greedy(|o, rng| loaded.act_greedy(o, rng).unwrap());
+        assert_eq!(
+            played,
+            greedy(|o, rng| core.act_greedy(&o.state, mask(o), rng).unwrap())
+        );
+        assert!(load(ScalarKind::Fixed, CAP + 1, SnapshotKind::TdFalcon, &bytes).is_none());
+        assert!(
+            load(ScalarKind::F32, CAP, SnapshotKind::TdFalcon, &bytes)
+                .unwrap()
+                .is_err()
+        );
+        assert!(
+            load(ScalarKind::Fixed, CAP, SnapshotKind::RFalcon, &bytes)
+                .unwrap()
+                .is_err()
+        );
+    }
+
+    /// The same for R-FALCON: its start reward, its learning from the reward alone, no TD
+    /// state, and its greedy move is its move.
+    #[test]
+    fn the_reactive_wrapper_is_the_core_agent() {
+        let params = Params::immediate_reward();
+        let mut learner = new(&spec(AgentKind::R, params, ScalarKind::F32)).unwrap();
+        let moves = train(learner.as_mut(), 9);
+        let mut core = Box::new(RFalcon::<f32, STATE_DIM, ACTIONS, CAP>::new(
+            &params.check().unwrap(),
+        ));
+        let (core_moves, merges) = train_reactive(&mut core, 9);
+        assert_eq!(moves, core_moves);
+        assert_eq!(core.network().len(), CAP, "the network filled up");
+        assert!(
+            core.network().stats().evictions > 0 && merges > 0,
+            "the policy acted"
+        );
+        assert_eq!(learner.stats(), expected_stats(core.network(), 0, merges));
+        assert_eq!(learner.td_state(), None);
+
+        let bytes = learner.snapshot().unwrap().unwrap();
+        let mut buf = vec![0; core.snapshot_len()];
+        assert_eq!(bytes, core.save(&mut buf).unwrap());
+        let mut loaded = load(ScalarKind::F32, CAP, SnapshotKind::RFalcon, &bytes)
+            .unwrap()
+            .unwrap();
+        assert_eq!(loaded.nodes(), learner.nodes());
+        assert_eq!(loaded.network_stats(), core.network().stats());
+        assert_eq!(loaded.td_state(), None);
+        let played = greedy(|o, rng| loaded.act_greedy(o, rng).unwrap());
+        assert_eq!(
+            played,
+            greedy(|o, rng| core.act(&o.state, mask(o), rng).unwrap())
+        );
+        let mut buf = vec![0; core.network().snapshot_len()];
+        let network = core.network().save(&mut buf).unwrap();
+        assert!(
+            load(ScalarKind::F32, CAP, SnapshotKind::Network, network)
+                .unwrap()
+                .is_err(),
+            "a bare network is no agent"
+        );
+        assert!(learner.start_trial(2.0).is_err());
+        assert!(learner.start_trial(0.5).is_ok());
+    }
+}

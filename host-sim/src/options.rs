@@ -134,3 +134,82 @@ impl OptionArgs {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_settings_name_their_scheme_and_preset() {
+        assert_eq!(Reward::Immediate.scheme(), RewardScheme::Immediate);
+        assert_eq!(Reward::Delayed.scheme(), RewardScheme::Delayed);
+        assert_eq!(Reward::Immediate.preset(), Params::immediate_reward());
+        assert_eq!(Reward::Delayed.preset(), Params::delayed_reward());
+        assert_eq!(Reward::Immediate.name(), "immediate");
+        assert_eq!(Reward::Delayed.name(), "delayed");
+    }
+
+    /// No option changes the preset; each one changes its own parameter and nothing else.
+    #[test]
+    fn options_change_only_what_they_set() {
+        for reward in [Reward::Immediate, Reward::Delayed] {
+            let mut p = reward.preset();
+            OptionArgs::default().apply(&mut p);
+            assert_eq!(p, reward.preset(), "{reward:?}");
+        }
+        let preset = Params::delayed_reward();
+        let with = |options: OptionArgs| {
+            let mut p = preset;
+            options.apply(&mut p);
+            p
+        };
+        let mut expected = preset;
+        expected.td.discount = 0.3;
+        expected.td.readout = QReadout::Centroid;
+        expected.td.success_value = 0.0;
+        expected.td.sarsa = SarsaMode::Independent;
+        expected.overwrite_on_perfect_state_match = true;
+        expected.reactive.learn_on_terminal_only = true;
+        expected.on_capacity = CapacityPolicy::RefuseToLearn;
+        assert_ne!(expected, preset);
+        let all = OptionArgs {
+            discount: Some(0.3),
+            readout: Some(Readout::Centroid),
+            success_value: Some(0.0),
+            independent_sarsa: true,
+            overwrite: true,
+            terminal_only: true,
+            capacity_policy: Some(CapacityPolicyArg::Refuse),
+        };
+        assert_eq!(with(all), expected);
+        for (readout, q) in [
+            (Readout::First, QReadout::FirstComponent),
+            (Readout::Ratio, QReadout::Ratio),
+            (Readout::Centroid, QReadout::Centroid),
+        ] {
+            let mut expected = preset;
+            expected.td.readout = q;
+            let options = OptionArgs {
+                readout: Some(readout),
+                ..OptionArgs::default()
+            };
+            assert_eq!(with(options), expected, "{readout:?}");
+        }
+        for (arg, policy) in [
+            (CapacityPolicyArg::Redundant, CapacityPolicy::EvictRedundant),
+            (
+                CapacityPolicyArg::Confidence,
+                CapacityPolicy::EvictLowestConfidence,
+            ),
+            (CapacityPolicyArg::Refuse, CapacityPolicy::RefuseToLearn),
+        ] {
+            let mut expected = preset;
+            expected.on_capacity = policy;
+            let options = OptionArgs {
+                capacity_policy: Some(arg),
+                ..OptionArgs::default()
+            };
+            assert_eq!(with(options), expected, "{arg:?}");
+        }
+    }
+}

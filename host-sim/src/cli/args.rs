@@ -117,3 +117,108 @@ pub fn experiment(
         block: protocol.block,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use falcon_core::Params;
+
+    use super::*;
+
+    fn protocol() -> ProtocolArgs {
+        ProtocolArgs {
+            trials: 20,
+            runs: 2,
+            seed: 4,
+            block: 10,
+            scalar: ScalarKind::Fixed,
+            capacity: 64,
+            field: FieldArgs {
+                size: 12,
+                mines: 5,
+                max_steps: 40,
+            },
+            quiet: true,
+        }
+    }
+
+    /// The experiment is the preset of the setting with the options applied, the protocol and
+    /// the field as given.
+    #[test]
+    fn the_experiment_is_what_the_groups_say() {
+        let options = OptionArgs {
+            discount: Some(0.7),
+            ..OptionArgs::default()
+        };
+        let exp = experiment(AgentKind::S, Reward::Immediate, &protocol(), &options).unwrap();
+        let mut params = Params::immediate_reward();
+        params.td.discount = 0.7;
+        assert_eq!(*exp.agent.config.params(), params);
+        assert_eq!(exp.agent.kind, AgentKind::S);
+        assert_eq!(
+            (exp.agent.capacity, exp.agent.scalar),
+            (64, ScalarKind::Fixed)
+        );
+        let field = FieldConfig {
+            size: 12,
+            mines: 5,
+            max_steps: 40,
+            reward: minefield::RewardScheme::Immediate,
+        };
+        assert_eq!(exp.field, field);
+        assert_eq!((exp.trials, exp.runs, exp.seed, exp.block), (20, 2, 4, 10));
+    }
+
+    #[test]
+    fn the_experiment_refuses_what_cannot_run() {
+        let refused = |protocol: ProtocolArgs, options: OptionArgs| {
+            experiment(AgentKind::Bq, Reward::Delayed, &protocol, &options)
+                .err()
+                .map(|e| e.0)
+        };
+        let ok = OptionArgs::default();
+        assert_eq!(refused(protocol(), ok.clone()), None);
+        let capacity = ProtocolArgs {
+            capacity: 65,
+            ..protocol()
+        };
+        assert_eq!(
+            refused(capacity, ok.clone()).as_deref(),
+            Some(
+                "capacity 65 is not compiled in; choose one of [16, 32, 64, 128, 256, 512, 1024, \
+                 2048, 4096, 8192]"
+            )
+        );
+        for zero in [
+            ProtocolArgs {
+                trials: 0,
+                ..protocol()
+            },
+            ProtocolArgs {
+                runs: 0,
+                ..protocol()
+            },
+            ProtocolArgs {
+                block: 0,
+                ..protocol()
+            },
+        ] {
+            assert_eq!(
+                refused(zero, ok.clone()).as_deref(),
+                Some("trials, runs and block must be at least 1")
+            );
+        }
+        let crowded = ProtocolArgs {
+            field: FieldArgs {
+                mines: 1000,
+                ..FieldArgs::default()
+            },
+            ..protocol()
+        };
+        assert!(refused(crowded, ok.clone()).is_some());
+        let discount = OptionArgs {
+            discount: Some(1.5),
+            ..OptionArgs::default()
+        };
+        assert!(refused(protocol(), discount).is_some());
+    }
+}
