@@ -173,6 +173,25 @@ mod tests {
         }
     }
 
+    /// The paper's names, and which agents are FALCON's.
+    #[test]
+    fn the_agents_of_the_paper() {
+        let names = [
+            (AgentKind::R, "R-FALCON"),
+            (AgentKind::Q, "Q-FALCON"),
+            (AgentKind::Bq, "BQ-FALCON"),
+            (AgentKind::S, "S-FALCON"),
+            (AgentKind::Bs, "BS-FALCON"),
+            (AgentKind::Bpq, "BP-Q"),
+            (AgentKind::Ndp, "Direct NDP"),
+            (AgentKind::Tabular, "Tabular Q"),
+        ];
+        for (kind, name) in names {
+            assert_eq!(kind.paper_name(), name);
+            assert_eq!(kind.is_falcon(), name.ends_with("-FALCON"), "{name}");
+        }
+    }
+
     /// Every capacity of the menu runs at exactly that capacity and the scalar asked for; no
     /// other capacity runs.
     #[test]

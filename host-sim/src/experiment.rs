@@ -342,6 +342,35 @@ pub fn mean_success(blocks: &[BlockSummary], first: u32, last: u32) -> Option<f6
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::agents::{AgentKind, CAPACITIES, ScalarKind};
+
+    /// The FALCON agents save snapshots that load; the baselines have no format.
+    #[test]
+    fn only_the_falcon_agents_have_snapshots() {
+        let config = falcon_core::Params::delayed_reward().check().unwrap();
+        for kind in AgentKind::ALL.into_iter().chain(AgentKind::BASELINES) {
+            let spec = AgentSpec {
+                kind,
+                config,
+                capacity: 16,
+                scalar: ScalarKind::F32,
+            };
+            let snapshot = build(&spec).unwrap().snapshot().unwrap();
+            match snapshot {
+                Some(bytes) => {
+                    assert!(kind.is_falcon(), "{kind:?}");
+                    let info = falcon_core::snapshot::inspect(&bytes).unwrap();
+                    assert_eq!((info.capacity, info.nodes), (16, 0), "{kind:?}");
+                }
+                None => assert!(!kind.is_falcon(), "{kind:?}"),
+            }
+            let off_menu = AgentSpec {
+                capacity: CAPACITIES[0] + 1,
+                ..spec
+            };
+            assert_eq!(build(&off_menu).is_some(), !kind.is_falcon(), "{kind:?}");
+        }
+    }
 
     #[test]
     fn first_block_reaching_finds_the_first() {

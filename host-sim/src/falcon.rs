@@ -75,9 +75,11 @@ pub trait FalconAgent: Learner {
     fn td_state(&self) -> Option<(TdStats, f32)>;
 }
 
-/// A fresh agent of `spec` (a FALCON kind), or `None` if its capacity is not on the menu.
+/// A fresh agent of `spec`; `None` if its kind is a baseline or its capacity is not on the menu.
 pub fn new(spec: &AgentSpec) -> Option<Box<dyn FalconAgent>> {
-    debug_assert!(spec.kind.is_falcon(), "{:?} is a baseline", spec.kind);
+    if !spec.kind.is_falcon() {
+        return None;
+    }
     instantiate(spec.scalar, spec.capacity, Fresh(spec))
 }
 
@@ -583,6 +585,10 @@ mod tests {
             .unwrap()
             .unwrap();
         assert_eq!(loaded.nodes(), learner.nodes());
+        let last = &core.network().categories()[CAP - 1];
+        assert_eq!(loaded.nodes().len(), CAP);
+        assert_eq!(loaded.nodes()[CAP - 1].state, last.state_template());
+        assert_eq!(loaded.nodes()[CAP - 1].action, last.action_template());
         assert_eq!(loaded.network_stats(), core.network().stats());
         assert_eq!(loaded.td_state(), None);
         let played = greedy(|o, rng| loaded.act_greedy(o, rng).unwrap());
@@ -598,7 +604,16 @@ mod tests {
                 .is_err(),
             "a bare network is no agent"
         );
+        learner.begin_trial(0.25);
+        core.begin_trial(0.25).unwrap();
+        let mut buf = vec![0; core.snapshot_len()];
+        assert_eq!(
+            learner.snapshot().unwrap().unwrap(),
+            core.save(&mut buf).unwrap(),
+            "the start reward is the next r_{{t-1}}"
+        );
         assert!(learner.start_trial(2.0).is_err());
         assert!(learner.start_trial(0.5).is_ok());
+        assert!(new(&spec(AgentKind::Tabular, params, ScalarKind::F32)).is_none());
     }
 }
