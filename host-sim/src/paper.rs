@@ -581,3 +581,105 @@ fn speed_comparison(
         let _ = writeln!(s, "- {} reward: {text}.", capitalized(reward.name()));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use minefield::Config as FieldConfig;
+
+    use super::*;
+    use crate::agents::{AgentSpec, ScalarKind};
+
+    fn exp(kind: AgentKind, reward: Reward, trials: u32) -> Experiment {
+        Experiment {
+            agent: AgentSpec {
+                kind,
+                config: reward.preset().check().unwrap(),
+                capacity: 256,
+                scalar: ScalarKind::F32,
+            },
+            field: FieldConfig {
+                reward: reward.scheme(),
+                ..FieldConfig::PAPER
+            },
+            trials,
+            runs: 2,
+            seed: 3,
+            block: 10,
+        }
+    }
+
+    fn timing(results: &[RunResult]) -> Timing {
+        Timing::of(results, 1.0)
+    }
+
+    /// The report of a tiny run: the protocol it states, a section per setting, the six figures
+    /// in both formats, and the speed comparison only with baselines.
+    #[test]
+    fn write_report_writes_the_report_and_the_figures() {
+        let mut entries = Vec::new();
+        let mut baselines = Vec::new();
+        for reward in [Reward::Immediate, Reward::Delayed] {
+            for kind in AgentKind::ALL {
+                let results = experiment::run_all(&exp(kind, reward, 20), &|| ());
+                entries.push(Entry {
+                    kind,
+                    reward,
+                    blocks: experiment::summarize(&results),
+                    timing: timing(&results),
+                });
+            }
+            let e = exp(AgentKind::Tabular, reward, 40);
+            let results = experiment::run_all(&e, &|| ());
+            let baseline = BaselineEntry::new(
+                AgentKind::Tabular,
+                reward,
+                &e.agent.config,
+                &results,
+                timing(&results),
+            );
+            assert_eq!((baseline.runs, baseline.entry.blocks.len()), (2, 4));
+            assert_eq!(
+                baseline.size,
+                model_size(AgentKind::Tabular, &e.agent.config)
+            );
+            baselines.push(baseline);
+        }
+        let dir = std::env::temp_dir().join(format!("falcon-paper-{}", std::process::id()));
+        let protocol = exp(AgentKind::Bq, Reward::Delayed, 20);
+        let text = write_report(&dir, &protocol, 40, &entries, &[]).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(dir.join("report.md")).unwrap(),
+            text
+        );
+        assert!(text.starts_with("# FALCON / TD-FALCON on the minefield: reproduction report\n"));
+        assert!(
+            text.contains(
+                "(20 trials x 2 runs, seed 3, 10-trial blocks, capacity 256, 16x16 field, 10 \
+                 mines, 30 steps)"
+            ),
+            "{text}"
+        );
+        assert!(text.contains("## Immediate reward") && text.contains("## Delayed reward"));
+        assert!(!text.contains("Learning speed"));
+        for (n, name) in [
+            (2, "immediate-success"),
+            (3, "immediate-normalized-step"),
+            (4, "immediate-nodes"),
+            (5, "delayed-success"),
+            (6, "delayed-normalized-step"),
+            (7, "delayed-nodes"),
+        ] {
+            let svg = format!("fig{n}-{name}.svg");
+            assert!(text.contains(&format!("- [{svg}]({svg})")), "{svg}");
+            assert!(dir.join(&svg).is_file() && dir.join(format!("fig{n}-{name}.png")).is_file());
+        }
+        let with = write_report(&dir, &protocol, 40, &entries, &baselines).unwrap();
+        assert!(with.starts_with(&text), "the speed comparison comes last");
+        assert!(with.contains("The FALCON agents ran 20 trials, the baselines 40"));
+        assert!(
+            with.contains("| Tabular Q | not within 40 | 0/2 |"),
+            "{with}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -293,3 +293,85 @@ fn sibling(path: &Path, suffix: &str) -> PathBuf {
         .unwrap_or_default();
     path.with_file_name(format!("{stem}-{suffix}.{ext}"))
 }
+
+#[cfg(test)]
+mod tests {
+    use falcon_core::Params;
+    use minefield::{Config as FieldConfig, RewardScheme};
+
+    use super::*;
+    use crate::agents::{AgentKind, AgentSpec, ScalarKind};
+    use crate::experiment;
+
+    fn tiny() -> Experiment {
+        let mut params = Params::immediate_reward();
+        params.td.discount = 0.3;
+        Experiment {
+            agent: AgentSpec {
+                kind: AgentKind::Q,
+                config: params.check().unwrap(),
+                capacity: 64,
+                scalar: ScalarKind::Fixed,
+            },
+            field: FieldConfig {
+                reward: RewardScheme::Immediate,
+                ..FieldConfig::PAPER
+            },
+            trials: 20,
+            runs: 2,
+            seed: 7,
+            block: 10,
+        }
+    }
+
+    #[test]
+    fn the_config_object_names_the_experiment() {
+        let c = config_json(&tiny(), Reward::Immediate);
+        for (key, value) in [
+            ("agent", json!("q")),
+            ("reward", json!("immediate")),
+            ("trials", json!(20)),
+            ("runs", json!(2)),
+            ("seed", json!(7)),
+            ("block", json!(10)),
+            ("capacity", json!(64)),
+            ("size", json!(16)),
+            ("mines", json!(10)),
+            ("max_steps", json!(30)),
+            ("scalar", json!("fixed")),
+            ("readout", json!("FirstComponent")),
+            ("capacity_policy", json!("EvictRedundant")),
+        ] {
+            assert_eq!(c[key], value, "{key}");
+        }
+        assert!((c["discount"].as_f64().unwrap() - 0.3).abs() < 1e-7);
+    }
+
+    /// The three curves: success at the path, the others beside it, each the chart of its curve.
+    #[test]
+    fn write_curves_writes_the_three_charts() {
+        let exp = tiny();
+        let blocks = experiment::summarize(&experiment::run_all(&exp, &|| ()));
+        let series = [("Q".to_string(), blocks.as_slice())];
+        let dir = std::env::temp_dir().join(format!("falcon-curves-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let written = write_curves(&dir.join("q.svg"), "title", &series).unwrap();
+        let names: Vec<_> = written
+            .iter()
+            .map(|p| p.strip_prefix(&dir).unwrap())
+            .collect();
+        assert_eq!(
+            names,
+            [
+                Path::new("q.svg"),
+                Path::new("q-normalized-step.svg"),
+                Path::new("q-nodes.svg")
+            ]
+        );
+        for (path, curve) in written.iter().zip(Curve::ALL) {
+            let svg = std::fs::read_to_string(path).unwrap();
+            assert_eq!(svg, chart("title", curve, &series).to_svg(), "{curve:?}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
