@@ -435,3 +435,52 @@ fn action_text(action: &[f32]) -> String {
         format!("action [{}]", values.join(" "))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use falcon_core::TdFalcon;
+
+    use super::*;
+
+    /// A snapshot whose capacity is not on the menu loads at the smallest capacity of the menu
+    /// that holds its nodes, and decides as the saved agent.
+    #[test]
+    fn an_off_menu_capacity_loads_at_the_next_one() {
+        let config = Params::delayed_reward().check().unwrap();
+        let mut agent = Box::new(TdFalcon::<f32, STATE_DIM, ACTIONS, 100>::new(&config));
+        let mut env = Minefield::new(FieldConfig::default(), 4).unwrap();
+        let mut rng = Pcg32::seed_from_u64(5);
+        let mut obs = env.observation();
+        while agent.network().len() <= CAPACITIES[0] {
+            let a = agent
+                .act(&obs.state, falcon::valid(&obs), &mut rng)
+                .unwrap();
+            let step = env.step(a).unwrap();
+            agent
+                .learn(step.reward, falcon::next_of(&step), &mut rng)
+                .unwrap();
+            obs = if step.outcome.is_some() {
+                agent.end_trial();
+                env.reset(None)
+            } else {
+                step.observation
+            };
+        }
+        let mut buf = vec![0; agent.snapshot_len()];
+        let bytes = agent.save(&mut buf).unwrap().to_vec();
+        let (info, mut loaded) = load_agent(&bytes).unwrap();
+        assert_eq!((info.capacity, info.nodes), (100, agent.network().len()));
+        assert_eq!(loaded.nodes().len(), info.nodes);
+        let mut env = Minefield::new(FieldConfig::default(), 9).unwrap();
+        let (mut a, mut b) = (Pcg32::seed_from_u64(1), Pcg32::seed_from_u64(1));
+        for _ in 0..200 {
+            let obs = env.observation();
+            let greedy = agent.act_greedy(&obs.state, falcon::valid(&obs), &mut a);
+            let move_ = loaded.act_greedy(&obs, &mut b).unwrap();
+            assert_eq!(move_, greedy.unwrap());
+            if env.step(move_).unwrap().outcome.is_some() {
+                env.reset(None);
+            }
+        }
+    }
+}
