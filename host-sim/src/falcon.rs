@@ -329,6 +329,7 @@ mod tests {
 
     use super::*;
     use crate::agents::AgentKind;
+    use crate::learner::testing::{Call, play_calls};
 
     const CAP: usize = 16;
     const TRIALS: u32 = 60;
@@ -347,30 +348,23 @@ mod tests {
         }
     }
 
-    /// `trials` learning trials of `learner` as the runner plays them; the moves.
-    fn train(learner: &mut dyn Learner, seed: u64) -> Vec<usize> {
+    /// [`TRIALS`] learning trials from seed `seed`, `agent` answering every call; the moves.
+    fn play(seed: u64, agent: impl FnMut(Call<'_>, &mut Pcg32) -> usize) -> Vec<usize> {
         let (mut env, mut rng) = (env(seed), Pcg32::seed_from_u64(seed ^ 1));
-        let mut moves = Vec::new();
-        for t in 0..TRIALS {
-            let mut obs = if t == 0 {
-                env.observation()
-            } else {
-                env.reset(None)
-            };
-            learner.begin_trial(env.current_reward());
-            loop {
-                let a = learner.act(&obs, &mut rng);
-                moves.push(a);
-                let step = env.step(a).unwrap();
-                learner.learn(&step, &mut rng);
-                obs = step.observation;
-                if step.outcome.is_some() {
-                    break;
-                }
+        play_calls(&mut env, &mut rng, TRIALS, agent)
+    }
+
+    /// The trials through the wrapper.
+    fn train(learner: &mut dyn Learner, seed: u64) -> Vec<usize> {
+        play(seed, |call, rng| {
+            match call {
+                Call::Begin(r) => learner.begin_trial(r),
+                Call::Act(obs) => return learner.act(obs, rng),
+                Call::Learn(step) => learner.learn(step, rng),
+                Call::End => learner.end_trial(),
             }
-            learner.end_trial();
-        }
-        moves
+            0
+        })
     }
 
     fn mask(obs: &Observation) -> ActionSet {
@@ -383,40 +377,32 @@ mod tests {
         agent: &mut TdFalcon<S, STATE_DIM, ACTIONS, CAP>,
         seed: u64,
     ) -> (Vec<usize>, u32) {
-        let (mut env, mut rng) = (env(seed), Pcg32::seed_from_u64(seed ^ 1));
-        let (mut moves, mut merges) = (Vec::new(), 0);
-        for t in 0..TRIALS {
-            let mut obs = if t == 0 {
-                env.observation()
-            } else {
-                env.reset(None)
-            };
-            loop {
-                let a = agent.act(&obs.state, mask(&obs), &mut rng).unwrap();
-                moves.push(a);
-                let step = env.step(a).unwrap();
-                let o = &step.observation;
-                let next = match step.outcome {
-                    Some(Outcome::Target) => Next::Success,
-                    Some(Outcome::Mine) => Next::Failure,
-                    Some(Outcome::Timeout) => Next::Truncated {
-                        state: &o.state,
-                        valid: mask(o),
-                    },
-                    None => Next::Continue {
-                        state: &o.state,
-                        valid: mask(o),
-                    },
-                };
-                let report = agent.learn(step.reward, next, &mut rng).unwrap();
-                merges += u32::from(matches!(report.outcome, LearnOutcome::Merged { .. }));
-                if step.outcome.is_some() {
-                    break;
+        let mut merges = 0;
+        let moves = play(seed, |call, rng| {
+            match call {
+                Call::Begin(_) => {}
+                Call::Act(obs) => return agent.act(&obs.state, mask(obs), rng).unwrap(),
+                Call::Learn(step) => {
+                    let o = &step.observation;
+                    let next = match step.outcome {
+                        Some(Outcome::Target) => Next::Success,
+                        Some(Outcome::Mine) => Next::Failure,
+                        Some(Outcome::Timeout) => Next::Truncated {
+                            state: &o.state,
+                            valid: mask(o),
+                        },
+                        None => Next::Continue {
+                            state: &o.state,
+                            valid: mask(o),
+                        },
+                    };
+                    let report = agent.learn(step.reward, next, rng).unwrap();
+                    merges += u32::from(matches!(report.outcome, LearnOutcome::Merged { .. }));
                 }
-                obs = step.observation;
+                Call::End => agent.end_trial(),
             }
-            agent.end_trial();
-        }
+            0
+        });
         (moves, merges)
     }
 
@@ -424,27 +410,20 @@ mod tests {
         agent: &mut RFalcon<S, STATE_DIM, ACTIONS, CAP>,
         seed: u64,
     ) -> (Vec<usize>, u32) {
-        let (mut env, mut rng) = (env(seed), Pcg32::seed_from_u64(seed ^ 1));
-        let (mut moves, mut merges) = (Vec::new(), 0);
-        for t in 0..TRIALS {
-            let mut obs = if t == 0 {
-                env.observation()
-            } else {
-                env.reset(None)
-            };
-            agent.begin_trial(env.current_reward()).unwrap();
-            loop {
-                let a = agent.act(&obs.state, mask(&obs), &mut rng).unwrap();
-                moves.push(a);
-                let step = env.step(a).unwrap();
-                let report = agent.learn(step.reward, step.terminated).unwrap();
-                merges += u32::from(matches!(report.outcome, Some(LearnOutcome::Merged { .. })));
-                if step.outcome.is_some() {
-                    break;
+        let mut merges = 0;
+        let moves = play(seed, |call, rng| {
+            match call {
+                Call::Begin(r) => agent.begin_trial(r).unwrap(),
+                Call::Act(obs) => return agent.act(&obs.state, mask(obs), rng).unwrap(),
+                Call::Learn(step) => {
+                    let report = agent.learn(step.reward, step.terminated).unwrap();
+                    merges +=
+                        u32::from(matches!(report.outcome, Some(LearnOutcome::Merged { .. })));
                 }
-                obs = step.observation;
+                Call::End => {}
             }
-        }
+            0
+        });
         (moves, merges)
     }
 

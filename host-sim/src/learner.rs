@@ -46,3 +46,75 @@ pub trait Learner: Send {
         Ok(None)
     }
 }
+
+/// Trial loops for the tests: the runner's protocol (`crate::experiment`) without its
+/// statistics.
+#[cfg(test)]
+pub(crate) mod testing {
+    use minefield::{Minefield, Observation, Step};
+    use rand_pcg::Pcg32;
+
+    use super::Learner;
+
+    /// What the trial loop asks of an agent.
+    pub(crate) enum Call<'a> {
+        /// A trial starts at a position of this reward value.
+        Begin(f32),
+        /// Choose a move.
+        Act(&'a Observation),
+        /// Learn from the step the move produced.
+        Learn(&'a Step),
+        /// The trial ended.
+        End,
+    }
+
+    /// Plays `trials` learning trials on `env` (the first from the field's current layout, the
+    /// others after a reset), `agent` answering every call (with a move for `Act`); returns the
+    /// moves.
+    pub(crate) fn play_calls(
+        env: &mut Minefield,
+        rng: &mut Pcg32,
+        trials: u32,
+        mut agent: impl FnMut(Call<'_>, &mut Pcg32) -> usize,
+    ) -> Vec<usize> {
+        let mut moves = Vec::new();
+        for t in 0..trials {
+            let mut obs = if t == 0 {
+                env.observation()
+            } else {
+                env.reset(None)
+            };
+            agent(Call::Begin(env.current_reward()), rng);
+            loop {
+                let a = agent(Call::Act(&obs), rng);
+                moves.push(a);
+                let step = env.step(a).expect("a valid move");
+                agent(Call::Learn(&step), rng);
+                obs = step.observation;
+                if step.outcome.is_some() {
+                    break;
+                }
+            }
+            agent(Call::End, rng);
+        }
+        moves
+    }
+
+    /// [`play_calls`] with a [`Learner`]: the tests' determinism runs.
+    pub(crate) fn play(
+        agent: &mut dyn Learner,
+        env: &mut Minefield,
+        rng: &mut Pcg32,
+        trials: u32,
+    ) -> Vec<usize> {
+        play_calls(env, rng, trials, |call, rng| {
+            match call {
+                Call::Begin(r) => agent.begin_trial(r),
+                Call::Act(obs) => return agent.act(obs, rng),
+                Call::Learn(step) => agent.learn(step, rng),
+                Call::End => agent.end_trial(),
+            }
+            0
+        })
+    }
+}

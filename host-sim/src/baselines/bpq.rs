@@ -373,7 +373,7 @@ mod tests {
         let mut env = Minefield::new(field, seed).unwrap();
         let mut rng = Pcg32::seed_from_u64(seed ^ 99);
         let mut agent = BpQ::new(params());
-        let actions = crate::baselines::play(&mut agent, &mut env, &mut rng, trials);
+        let actions = crate::learner::testing::play(&mut agent, &mut env, &mut rng, trials);
         let w = agent.network().hidden_weights().to_vec();
         (actions, w)
     }

@@ -451,39 +451,6 @@ pub(crate) fn valid_values(
     q
 }
 
-/// Plays `trials` learning trials of `agent` on `env` (the first from the field's current
-/// layout, the others after a reset) and returns the moves it chose: the tests' determinism
-/// runs.
-#[cfg(test)]
-pub(crate) fn play(
-    agent: &mut dyn Learner,
-    env: &mut minefield::Minefield,
-    rng: &mut Pcg32,
-    trials: u32,
-) -> Vec<usize> {
-    let mut actions = Vec::new();
-    for t in 0..trials {
-        let mut obs = if t == 0 {
-            env.observation()
-        } else {
-            env.reset(None)
-        };
-        agent.begin_trial(env.current_reward());
-        loop {
-            let a = agent.act(&obs, rng);
-            actions.push(a);
-            let step = env.step(a).expect("a valid move");
-            agent.learn(&step, rng);
-            obs = step.observation;
-            if step.outcome.is_some() {
-                break;
-            }
-        }
-        agent.end_trial();
-    }
-    actions
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -624,7 +624,7 @@ mod tests {
         let mut env = Minefield::new(FieldConfig::default(), seed).unwrap();
         let mut rng = Pcg32::seed_from_u64(seed ^ 7);
         let mut agent = DirectNdp::new(params());
-        let actions = crate::baselines::play(&mut agent, &mut env, &mut rng, trials);
+        let actions = crate::learner::testing::play(&mut agent, &mut env, &mut rng, trials);
         (actions, agent.critic_network().hidden_weights().to_vec())
     }
 

@@ -333,7 +333,7 @@ mod tests {
             let mut agent = TabularQ::new(p);
             let mut env = Minefield::new(FieldConfig::default(), seed).unwrap();
             let mut rng = Pcg32::seed_from_u64(seed + 1);
-            let actions = crate::baselines::play(&mut agent, &mut env, &mut rng, 50);
+            let actions = crate::learner::testing::play(&mut agent, &mut env, &mut rng, 50);
             (actions, agent.q.clone())
         };
         assert_eq!(run(2), run(2));
