@@ -8,14 +8,20 @@
 //! (`success_min`, `success_max`, `nodes_min`, `nodes_max`), evictions and clamp events.
 //! `seconds` is the wall time; `us_per_step` is thread time per sense-act-learn step (the sum of
 //! the runs' times over the total steps), which does not depend on how many runs ran in parallel.
+//! [`config_json`] is the `config` object of `run`'s document.
+//!
+//! [`write_curves`] writes the three learning curves of `run --plot`: the success curve at the
+//! given path, the normalized-step and node curves beside it.
 
 use std::fmt::Write as _;
 use std::io;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 
-use crate::experiment::{BlockSummary, RunResult};
+use crate::error::Error;
+use crate::experiment::{BlockSummary, Experiment, RunResult};
+use crate::options::Reward;
 use crate::plot::{Chart, Point, Series};
 
 /// Timing of an experiment.
@@ -111,6 +117,32 @@ pub fn to_json(config: Value, blocks: &[BlockSummary], timing: &Timing) -> Value
         "steps": timing.steps,
         "seconds": timing.seconds,
         "us_per_step": timing.us_per_step,
+    })
+}
+
+/// The configuration object of the JSON document of `run`.
+pub fn config_json(exp: &Experiment, reward: Reward) -> Value {
+    let p = exp.agent.config.params();
+    json!({
+        "agent": exp.agent.kind,
+        "reward": reward,
+        "trials": exp.trials,
+        "runs": exp.runs,
+        "seed": exp.seed,
+        "block": exp.block,
+        "capacity": exp.agent.capacity,
+        "size": exp.field.size,
+        "mines": exp.field.mines,
+        "max_steps": exp.field.max_steps,
+        "scalar": exp.agent.scalar,
+        "discount": p.td.discount,
+        "td_learning_rate": p.td.learning_rate,
+        "readout": format!("{:?}", p.td.readout),
+        "success_value": p.td.success_value,
+        "vigilance": p.vigilance,
+        "choice": p.choice,
+        "contribution": p.contribution,
+        "capacity_policy": format!("{:?}", p.on_capacity),
     })
 }
 
@@ -227,4 +259,119 @@ pub fn chart(title: &str, curve: Curve, series: &[(String, &[BlockSummary])]) ->
         })
         .collect();
     c
+}
+
+/// Writes the three learning curves: the success curve at `path`, the others beside it (`-` and
+/// the curve's [`Curve::stem`] added to the file name). Returns the paths written.
+pub fn write_curves(
+    path: &Path,
+    title: &str,
+    series: &[(String, &[BlockSummary])],
+) -> Result<Vec<PathBuf>, Error> {
+    let mut written = Vec::new();
+    for curve in Curve::ALL {
+        let target = if curve == Curve::Success {
+            path.to_path_buf()
+        } else {
+            sibling(path, curve.stem())
+        };
+        chart(title, curve, series).write(&target)?;
+        written.push(target);
+    }
+    Ok(written)
+}
+
+/// `dir/name.ext` becomes `dir/name-suffix.ext`.
+fn sibling(path: &Path, suffix: &str) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!("{stem}-{suffix}.{ext}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use falcon_core::Params;
+    use minefield::{Config as FieldConfig, RewardScheme};
+
+    use super::*;
+    use crate::agents::{AgentKind, AgentSpec, ScalarKind};
+    use crate::experiment;
+
+    fn tiny() -> Experiment {
+        let mut params = Params::immediate_reward();
+        params.td.discount = 0.3;
+        Experiment {
+            agent: AgentSpec {
+                kind: AgentKind::Q,
+                config: params.check().unwrap(),
+                capacity: 64,
+                scalar: ScalarKind::Fixed,
+            },
+            field: FieldConfig {
+                reward: RewardScheme::Immediate,
+                ..FieldConfig::PAPER
+            },
+            trials: 20,
+            runs: 2,
+            seed: 7,
+            block: 10,
+        }
+    }
+
+    #[test]
+    fn the_config_object_names_the_experiment() {
+        let c = config_json(&tiny(), Reward::Immediate);
+        for (key, value) in [
+            ("agent", json!("q")),
+            ("reward", json!("immediate")),
+            ("trials", json!(20)),
+            ("runs", json!(2)),
+            ("seed", json!(7)),
+            ("block", json!(10)),
+            ("capacity", json!(64)),
+            ("size", json!(16)),
+            ("mines", json!(10)),
+            ("max_steps", json!(30)),
+            ("scalar", json!("fixed")),
+            ("readout", json!("FirstComponent")),
+            ("capacity_policy", json!("EvictRedundant")),
+        ] {
+            assert_eq!(c[key], value, "{key}");
+        }
+        assert!((c["discount"].as_f64().unwrap() - 0.3).abs() < 1e-7);
+    }
+
+    /// The three curves: success at the path, the others beside it, each the chart of its curve.
+    #[test]
+    fn write_curves_writes_the_three_charts() {
+        let exp = tiny();
+        let blocks = experiment::summarize(&experiment::run_all(&exp, &|| ()));
+        let series = [("Q".to_string(), blocks.as_slice())];
+        let dir = std::env::temp_dir().join(format!("falcon-curves-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let written = write_curves(&dir.join("q.svg"), "title", &series).unwrap();
+        let names: Vec<_> = written
+            .iter()
+            .map(|p| p.strip_prefix(&dir).unwrap())
+            .collect();
+        assert_eq!(
+            names,
+            [
+                Path::new("q.svg"),
+                Path::new("q-normalized-step.svg"),
+                Path::new("q-nodes.svg")
+            ]
+        );
+        for (path, curve) in written.iter().zip(Curve::ALL) {
+            let svg = std::fs::read_to_string(path).unwrap();
+            assert_eq!(svg, chart("title", curve, &series).to_svg(), "{curve:?}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
