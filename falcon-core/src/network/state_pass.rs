@@ -12,7 +12,7 @@
 //! changed ([`StatePass::refresh`]) or forgets the pass ([`StatePass::invalidate`]); debug
 //! builds check the values whenever they are used.
 //!
-//! The pass reads only the values of the state up to its binary tail (`kernel::tail`), with
+//! The pass reads only the values of the state up to its binary tail (`kernel`), with
 //! the kernel chosen once per pass, and computes the terms in a loop of its own (a loop that
 //! does more keeps fewer registers for the kernel). Every value equals the definition's, bit
 //! for bit. Size: 8 bytes per node for `f32` and `I16F16`, plus the state and the query.
@@ -22,7 +22,7 @@ use super::value_query::ValueQuery;
 use super::{Choice, Network};
 use crate::category::Category;
 use crate::field::ActionSet;
-use crate::kernel::tail::{BinaryTail, OverlapPass, in_unit_range, with_tail_kernel};
+use crate::kernel::{BinaryTail, OverlapPass, in_unit_range, with_tail_kernel};
 use crate::scalar::Scalar;
 
 /// The state overlaps, state terms and value query of one state (see the module docs).

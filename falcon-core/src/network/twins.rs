@@ -25,7 +25,7 @@
 
 use super::Network;
 use super::capacity::{keep_first_max, twin_overlap};
-use crate::kernel::tail::{BinaryTail, OverlapPass, with_tail_kernel};
+use crate::kernel::{BinaryTail, OverlapPass, with_tail_kernel};
 use crate::scalar::Scalar;
 
 /// The stored partner of a node whose twin is not known.

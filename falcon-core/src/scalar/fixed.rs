@@ -4,7 +4,7 @@
 use fixed::types::I16F16;
 
 use super::Scalar;
-use crate::kernel::Kernel;
+use super::sum::Kernel;
 
 /// Converts a wide raw value to the 32-bit raw representation, saturating.
 #[inline]

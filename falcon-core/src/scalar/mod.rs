@@ -51,10 +51,11 @@
 
 use core::fmt::Debug;
 
-use crate::kernel::{self, Kernel};
+use sum::Kernel;
 
 #[cfg(feature = "fixed")]
 mod fixed;
+pub(crate) mod sum;
 
 /// The number type FALCON computes with.
 ///
@@ -138,7 +139,7 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + Kernel {
     /// of the result for `f32`, and the same on every target.
     #[inline]
     fn norm(values: &[Self]) -> Self {
-        kernel::lane_sum(values.len(), |i| values[i])
+        sum::lane_sum(values.len(), |i| values[i])
     }
 
     /// The overlap `|x ∧ w|` of two vectors, in the order of [`Scalar::norm`].
@@ -147,7 +148,7 @@ pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + Kernel {
         debug_assert_eq!(x.len(), w.len());
         let n = x.len().min(w.len());
         let (x, w) = (&x[..n], &w[..n]);
-        kernel::lane_sum(n, |i| x[i].fuzzy_and(w[i]))
+        sum::lane_sum(n, |i| x[i].fuzzy_and(w[i]))
     }
 }
 
@@ -201,7 +202,7 @@ impl Kernel for f32 {
     /// freshly loaded weight instead of copying the input first (a Cortex-M4F has no `vmin`).
     #[inline(always)]
     fn unit_lanes<const K: usize>(x: &[Self; K], w: &[Self; K]) -> [Self; 4] {
-        kernel::lanes(K, |i| if x[i] < w[i] { x[i] } else { w[i] })
+        sum::lanes(K, |i| if x[i] < w[i] { x[i] } else { w[i] })
     }
     /// A `match` on the lane rather than an index: with constant indices the lanes stay in
     /// registers (an indexed lane made the compiler store all four to the stack).
@@ -216,7 +217,7 @@ impl Kernel for f32 {
     }
     #[inline(always)]
     fn unit_total(sum: [Self; 4]) -> Self {
-        kernel::lane_total(sum)
+        sum::lane_total(sum)
     }
     const HALVE_IS_A_SHIFT: bool = false;
     #[inline]
@@ -228,7 +229,7 @@ impl Kernel for f32 {
 #[cfg(test)]
 mod tests {
     use super::Scalar;
-    use crate::kernel::Kernel;
+    use super::sum::Kernel;
 
     #[test]
     fn overlap_and_norm_of_complement_coded_vectors() {

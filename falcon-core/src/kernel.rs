@@ -1,4 +1,5 @@
-//! The binary-tail kernels of the state pass (`docs/algorithm.md` §3, "work per step").
+//! The binary-tail kernels of the state pass (`docs/algorithm.md` §3, "work per step"), private
+//! to the crate.
 //!
 //! An input's *binary tail* is its longest suffix of zeros with at most one 1 in it, as a
 //! one-hot field makes (the minefield's 8 bearing values). For an input `x` with values in
@@ -10,7 +11,7 @@
 //!   unchanged (for `f32` too: a lane starts at +0 and adding ±0 to it is exact);
 //! - an input of 1 contributes `1 ∧ w = w`;
 //! - the one's template value is added to its lane (index mod 4) after that lane's other
-//!   terms, which all have lower indices, as [`super::lane_sum`] adds them.
+//!   terms, which all have lower indices, as `scalar::sum::lane_sum` adds them.
 //!
 //! So [`tail_overlap`] and every kernel [`with_tail_kernel`] hands out are bit for bit
 //! [`crate::Scalar::overlap`]. The prefix has an even length so that its kernel has a length
@@ -103,7 +104,7 @@ pub(crate) fn in_unit_range<S: Scalar>(x: &[S]) -> bool {
     x.len() < 32768 && x.iter().all(|&v| v >= S::ZERO && v <= S::ONE)
 }
 
-/// The overlap of `x` and `w` from the [`crate::kernel::Kernel::unit_lanes`] of their first
+/// The overlap of `x` and `w` from the `unit_lanes` kernel of their first
 /// `K` values (of all `N` if `K > N`) and the template value at `one` if it lies past them.
 #[inline(always)]
 fn prefix_overlap<S: Scalar, const N: usize, const K: usize>(

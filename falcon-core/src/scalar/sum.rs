@@ -1,26 +1,23 @@
-//! The summation kernels behind the norms and overlaps of the choice and match functions
-//! (`docs/algorithm.md` §1, §3), private to the crate.
+//! The order of the sums over a field, and the kernel hooks of each scalar type.
 //!
-//! Contract: every kernel returns exactly the value of the definition it replaces, bit for bit:
+//! Contract: every kernel returns exactly the value of the definition it stands for, bit for bit:
 //!
 //! - [`lane_sum`] is *the* order of a sum over a field: four interleaved lanes (element i goes
-//!   to lane i mod 4, in increasing i), added as (l0 + l1) + (l2 + l3). [`crate::Scalar::norm`]
-//!   and [`crate::Scalar::overlap`] are defined by it, so a template that contains the input
-//!   gives |x ∧ w| = |x| exactly and a stored pattern resonates with its own node even at
-//!   vigilance 1.
+//!   to lane i mod 4, in increasing i), added as (l0 + l1) + (l2 + l3). [`Scalar::norm`] and
+//!   [`Scalar::overlap`] are defined by it, so a template that contains the input gives
+//!   |x ∧ w| = |x| exactly and a stored pattern resonates with its own node even at vigilance 1.
 //! - [`Kernel`] holds the per-type hooks: the overlap of two vectors of values in `[0, 1]`
 //!   ([`Kernel::unit_lanes`], which for `I16F16` is one exact integer sum instead of saturating
-//!   lanes) and halving (a shift for fixed point).
-//! - [`tail`] chooses, once per pass over the nodes, the kernel for an input's *binary tail*.
+//!   lanes) and halving (a shift for fixed point). `crate::kernel` builds the binary-tail
+//!   kernels of the state pass on them.
 //!
-//! `Kernel` is the sealed supertrait of [`crate::Scalar`]: users can neither name nor
-//! implement it. The cost of each kernel on the devices is recorded in `docs/performance.md`.
+//! `Kernel` is the sealed supertrait of [`Scalar`]: users can neither name nor implement it.
+//! What each kernel costs on the devices is in `docs/performance.md`.
 
-pub(crate) mod tail;
+use super::Scalar;
 
-use crate::scalar::Scalar;
-
-/// The kernel hooks of a scalar type (see the module docs).
+/// The kernel hooks of a scalar type (see the module docs): the sealed supertrait of
+/// [`Scalar`], private to the crate.
 pub(crate) trait Kernel: Copy {
     /// The running sum of a [`Kernel::unit_lanes`] overlap: the four lanes of [`lanes`] for
     /// `f32`, one exact integer for `I16F16`.
