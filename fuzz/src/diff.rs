@@ -14,18 +14,25 @@
 //! | Q_new of one TD update | 3·(that) + 2Δ: the contract's 2Δ for the update's own rounding, plus the propagated Q and M errors (the bounded rule's derivative is at most 2 in Q and 1 in M) |
 //! | confidence | (number of confidence updates + 1)·Δ: the contract's Δ/2 per update, doubled |
 //!
-//! Decisions may differ only at a near-tie: when they do, the first differing decision must lie
-//! within its tolerance of its boundary on the exact (`f64`) path through the `f32` network's
-//! templates ([`search_margin`]): two choice values within twice the choice tolerance, an
-//! overlap within (|x| + 1)·Δ of ρ·|x|, two eviction candidates' (or a candidate's and the prune
-//! threshold's) confidences within the confidence tolerance, two Q values within twice the Q
-//! tolerance. After a near-tie the runs are allowed to diverge and the comparison stops. A
+//! Decisions may differ only at a near-tie: when a search (a prediction or a learning
+//! presentation) ends differently, the fixed-point run's end must be reachable by the lockstep
+//! engine's replay (`falcon_reference::lockstep::replay`) on the exact (`f64`) path through the
+//! `f32` network's templates, turning only decisions that lie within the contract's tolerances
+//! of their boundaries ([`contract`]): two choice values within twice the choice tolerance, a
+//! match within ((|x| + 1)·Δ + slack)/|x| of its vigilance, two eviction candidates'
+//! confidences within the confidence tolerance. Outside a search, two Q values within twice the
+//! Q tolerance, or a confidence within the confidence tolerance of the prune threshold, are
+//! near-ties. After a near-tie the runs are allowed to diverge and the comparison stops. A
 //! difference at any other point is a bug, in the code or in the contract.
 
 use arbitrary::Arbitrary;
 use falcon_core::{
-    ActionSet, Choice, Config, Falcon, LearnOutcome, Next, Params, Pattern, Scalar, TdFalcon,
+    ActionSet, Choice, Config, Exploration, Falcon, InputPolicy, LearnOutcome, Next, Params,
+    Pattern, Scalar, TdFalcon,
 };
+use falcon_reference::RefNetwork;
+use falcon_reference::lockstep::replay::{self, Search, SearchEnd};
+use falcon_reference::lockstep::{Tolerances, reference_params, widen_nodes, winner_index};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 
@@ -117,10 +124,6 @@ fn f64s(v: &[f32]) -> Vec<f64> {
     v.iter().map(|&x| f64::from(x)).collect()
 }
 
-fn overlap(x: &[f64], w: &[f32]) -> f64 {
-    x.iter().zip(w).map(|(a, &b)| a.min(f64::from(b))).sum()
-}
-
 /// The exact pattern: its three channels in `f64`.
 pub struct Exact {
     /// State, action, reward.
@@ -138,100 +141,66 @@ impl Exact {
     }
 }
 
-/// What a search decides with, beyond the network: the vigilances, whether a reset raises the
-/// state vigilance (learning) or not (prediction), and extra tolerances per channel for inputs
-/// that differ between the two runs (the agent's learned Q value).
-pub struct Search {
-    /// ρ per channel.
-    pub vigilance: [f64; 3],
-    /// Match tracking on (learning) or off (prediction).
-    pub tracking: bool,
-    /// Extra tolerance of the match test, per channel.
-    pub extra_match: [f64; 3],
+/// The replay's tolerances for the fixed-point run against the exact path, for pattern `x`:
+/// twice the contract's choice tolerance; per channel, a match within ((|x_k| + 1)·Δ +
+/// `extra_match[k]` + slack)/|x_k| of its vigilance (the overlap ρ·|x| test rounds by (|x| + 1)·Δ);
+/// confidences within `confidence`; state overlaps (sums of grid values, exact in both) within Δ.
+pub fn contract(gamma: [f64; 3], x: &Exact, extra_match: [f64; 3], confidence: f64) -> Tolerances {
+    let matching = [0, 1, 2].map(|k| {
+        let n = x.norms[k];
+        if n > 0.0 {
+            ((n + 1.0) * DELTA + extra_match[k] + F32_SLACK) / n
+        } else {
+            0.0
+        }
+    });
+    Tolerances {
+        choice: 2.0 * choice_tol(gamma, x.norms),
+        matching,
+        confidence,
+        overlap: DELTA,
+    }
 }
 
-/// The smallest distance to a decision boundary, relative to that decision's tolerance, along
-/// the exact search for `x` through the `f32` network's templates. A value ≤ 1 means some
-/// decision of the search is a near-tie: the fixed-point run may decide it the other way.
-pub fn search_margin<const ST: usize, const AC: usize, const C: usize>(
+/// The `f32` network as a reference network (widened exactly), for the replay.
+fn exact_network<const ST: usize, const AC: usize, const C: usize>(
+    net: &Falcon<f32, ST, AC, C>,
+    params: &Params,
+) -> RefNetwork {
+    // The replay only reads the network's parameters: exploration and input policy do not
+    // matter, and the reference mirrors every other parameter.
+    let mut p = *params;
+    p.exploration = Exploration::EpsilonGreedy {
+        start: 0.5,
+        decay: 0.0,
+        min: 0.0,
+    };
+    p.input_policy = InputPolicy::Reject;
+    let ref_params = reference_params(&p, C).expect("the reference mirrors the network");
+    let mut r = RefNetwork::new([ST, AC, 2], ref_params);
+    *r.nodes_mut() = widen_nodes(net.categories());
+    r
+}
+
+/// Whether the replay of `search` for `x` on the `f32` network `net` reaches `target` within the
+/// tolerances `tol` (see the module docs).
+fn reaches<const ST: usize, const AC: usize, const C: usize>(
     net: &Falcon<f32, ST, AC, C>,
     params: &Params,
     x: &Exact,
-    search: &Search,
-) -> f64 {
+    search: Search,
+    target: SearchEnd,
+    tol: &Tolerances,
+) -> bool {
+    let r = exact_network(net, params);
     let gamma = net.contribution().map(f64::from);
-    let alpha = params.choice.map(f64::from);
-    let widths = [ST as f64, AC as f64, 2.0];
-    let ct = choice_tol(gamma, x.norms);
-    let t_of = |o: [f64; 3], norms: [f64; 3]| -> f64 {
-        (0..3)
-            .filter(|&k| gamma[k] > 0.0)
-            .map(|k| gamma[k] * o[k] / (alpha[k] + norms[k]))
-            .sum()
-    };
-    let nodes = net.categories();
-    let overlaps = |j: usize| {
-        let n = &nodes[j];
-        [
-            overlap(&x.x[0], n.state_template()),
-            overlap(&x.x[1], n.action_template()),
-            overlap(&x.x[2], n.reward_template()),
-        ]
-    };
-    let t: Vec<f64> = (0..nodes.len())
-        .map(|j| {
-            let n = &nodes[j];
-            let norms = [
-                f64s(n.state_template()).iter().sum(),
-                f64s(n.action_template()).iter().sum(),
-                f64s(n.reward_template()).iter().sum(),
-            ];
-            t_of(overlaps(j), norms)
-        })
-        .collect();
-    let u = t_of(x.norms, widths);
-    let mut order: Vec<usize> = (0..nodes.len()).collect();
-    order.sort_by(|&a, &b| t[b].total_cmp(&t[a]).then(a.cmp(&b)));
-    let mut rho = search.vigilance;
-    let mut margin = f64::INFINITY;
-    for (pos, &j) in order.iter().enumerate() {
-        margin = margin.min((t[j] - u).abs() / (2.0 * ct));
-        if let Some(&k) = order.get(pos + 1) {
-            margin = margin.min((t[j] - t[k]).abs() / (2.0 * ct));
-        }
-        if t[j] < u {
-            return margin;
-        }
-        let o = overlaps(j);
-        let mut all = true;
-        for k in 0..3 {
-            let pass = x.norms[k] == 0.0 || o[k] >= rho[k] * x.norms[k];
-            all &= pass;
-            if x.norms[k] > 0.0 && rho[k] > 0.0 {
-                let tol = (x.norms[k] + 1.0) * DELTA + search.extra_match[k] + F32_SLACK;
-                margin = margin.min((o[k] - rho[k] * x.norms[k]).abs() / tol);
-            }
-        }
-        if all {
-            return margin;
-        }
-        if params.overwrite_on_perfect_state_match && o[0] >= x.norms[0] {
-            return margin;
-        }
-        if search.tracking && (x.norms[0] == 0.0 || o[0] >= rho[0] * x.norms[0]) {
-            let m0 = if x.norms[0] == 0.0 {
-                1.0
-            } else {
-                o[0] / x.norms[0]
-            };
-            rho[0] = (m0 + f64::from(params.match_tracking)).min(1.0);
-        }
-    }
-    margin
+    let xs = [x.x[0].as_slice(), &x.x[1], &x.x[2]];
+    replay::reach(&r, xs, gamma, search, target, tol).is_some()
 }
 
-/// Whether two eligible eviction candidates (not used in the current step) have confidences
-/// within `tol`, or a confidence lies within `tol` of the prune threshold.
+/// Whether a prune may remove different nodes: two eligible candidates (not used in the current
+/// step) have confidences within `tol`, or a confidence lies within `tol` of the prune
+/// threshold.
 fn confidence_near_tie<const ST: usize, const AC: usize, const C: usize>(
     net: &Falcon<f32, ST, AC, C>,
     params: &Params,
@@ -251,29 +220,6 @@ fn confidence_near_tie<const ST: usize, const AC: usize, const C: usize>(
             .categories()
             .iter()
             .any(|n| (f64::from(n.confidence()) - tau).abs() <= tol)
-}
-
-/// Whether a decision of [`falcon_core::CapacityPolicy::EvictRedundant`] is a near-tie when the
-/// pattern's value `q` and the reward templates are known to within `tol` only (the agent-level
-/// stream): merging needs the pattern's value not above the node's (`q` against w₁), and
-/// compatibility needs a reward overlap of at least ρ₃ (pattern with node, node with node).
-fn redundant_near_tie<const ST: usize, const AC: usize, const C: usize>(
-    net: &Falcon<f32, ST, AC, C>,
-    params: &Params,
-    q: f64,
-    tol: f64,
-) -> bool {
-    let rho = f64::from(params.vigilance[2]);
-    let r = [q, 1.0 - q];
-    let nodes = net.categories();
-    let reward = |j: usize| nodes[j].reward_template().map(f64::from);
-    let ov = |a: [f64; 2], b: [f64; 2]| a[0].min(b[0]) + a[1].min(b[1]);
-    (0..nodes.len()).any(|j| {
-        let w = reward(j);
-        (q - w[0]).abs() <= tol
-            || (ov(r, w) - rho).abs() <= 2.0 * tol
-            || (0..nodes.len()).any(|k| k != j && (ov(reward(k), w) - rho).abs() <= 2.0 * tol)
-    })
 }
 
 /// Converts a fixed-point template to `f32` (exact).
@@ -384,15 +330,12 @@ fn value_query_in_sync<const C: usize>(
             );
             continue;
         }
-        let search = Search {
-            vigilance: params.prediction_vigilance.map(f64::from),
-            tracking: false,
-            extra_match: [0.0; 3],
-        };
-        let m = search_margin(f, params, &exact, &search);
+        let gamma = f.contribution().map(f64::from);
+        let tol = contract(gamma, &exact, [0.0; 3], 0.0);
+        let target = SearchEnd::Predicted(winner_index(cx.winner));
         assert!(
-            m <= 1.0,
-            "value query, action {a}: winners {:?} (f32) and {:?} (I16F16) differ, margin {m}",
+            reaches(f, params, &exact, Search::Prediction, target, &tol),
+            "value query, action {a}: winners {:?} (f32) and {:?} (I16F16) differ beyond a near-tie",
             cf.winner,
             cx.winner
         );
@@ -428,29 +371,26 @@ pub fn run_network(config: &Config, ops: &[NetOp]) {
                         let d = (f64::from(cf.value) - f64::from(cx.value.to_f32())).abs();
                         assert!(d <= tol, "predict: T differs by {d} > {tol}");
                     } else {
-                        let search = Search {
-                            vigilance: params.prediction_vigilance.map(f64::from),
-                            tracking: false,
-                            extra_match: [0.0; 3],
-                        };
-                        let m = search_margin(&f, params, &exact, &search);
-                        assert!(m <= 1.0, "predict: {cf:?} vs {cx:?}, margin {m}");
+                        let tol = contract(gamma, &exact, [0.0; 3], 0.0);
+                        let target = SearchEnd::Predicted(winner_index(cx.winner));
+                        assert!(
+                            reaches(&f, params, &exact, Search::Prediction, target, &tol),
+                            "predict: {cf:?} vs {cx:?} beyond a near-tie"
+                        );
                         return;
                     }
                 } else {
                     let before = f.clone();
                     let (of, ox) = (f.learn(&pf, &gf), x.learn(&px, &gx));
                     if !same_outcome(&of, &ox, conf_tol) {
-                        let search = Search {
-                            vigilance: params.vigilance.map(f64::from),
-                            tracking: true,
-                            extra_match: [0.0; 3],
+                        let tol = contract(gamma, &exact, [0.0; 3], conf_tol);
+                        let search = Search::Learning {
+                            clock: u64::from(before.clock()),
                         };
-                        let m = search_margin(&before, params, &exact, &search);
-                        let evicting = at_capacity(&of) || at_capacity(&ox);
+                        let target = SearchEnd::of_core(&ox);
                         assert!(
-                            m <= 1.0 || evicting && confidence_near_tie(&before, params, conf_tol),
-                            "learn: {of:?} (f32) vs {ox:?} (I16F16), margin {m}"
+                            reaches(&before, params, &exact, search, target, &tol),
+                            "learn: {of:?} (f32) vs {ox:?} (I16F16) beyond a near-tie"
                         );
                         return;
                     }
@@ -617,25 +557,21 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
                 &one_hot(af),
                 &[repf.q_new, 1.0 - repf.q_new],
             );
-            let extra = 2.0 * (dq_new + reward_diff);
-            let search = Search {
-                vigilance: params.vigilance.map(f64::from),
-                tracking: true,
-                extra_match: [0.0, 0.0, extra],
+            // The fixed run's Q_new (and so its reward channel) differs by up to dq_new, its
+            // reward templates by up to reward_diff: the reward match and the redundancy
+            // policy's value test on channel 3 get that much more room.
+            let extra = 2.0 * (dq_new + reward_diff + DELTA);
+            let exact = Exact::new(&pattern);
+            let gamma = before.contribution().map(f64::from);
+            let tol = contract(gamma, &exact, [0.0, 0.0, extra], conf_tol);
+            let search = Search::Learning {
+                clock: u64::from(before.clock()),
             };
-            let m = search_margin(before, params, &Exact::new(&pattern), &search);
-            let evicting = at_capacity(&repf.outcome) || at_capacity(&repx.outcome);
-            let redundant = evicting
-                && params.on_capacity == falcon_core::CapacityPolicy::EvictRedundant
-                && redundant_near_tie(
-                    before,
-                    params,
-                    f64::from(repf.q_new),
-                    dq_new + reward_diff + DELTA,
-                );
+            let target = SearchEnd::of_core(&repx.outcome);
+            let explained = reaches(before, params, &exact, search, target, &tol);
             if std::env::var_os("DIFF_DEBUG").is_some() {
                 eprintln!(
-                    "near-tie: {:?} vs {:?}, margin {m}, q_new {} vs {}, nodes {:?}",
+                    "near-tie: {:?} vs {:?}, explained {explained}, q_new {} vs {}, nodes {:?}",
                     repf.outcome,
                     repx.outcome,
                     repf.q_new,
@@ -644,10 +580,9 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
                 );
             }
             assert!(
-                m <= 1.0 || redundant || evicting && confidence_near_tie(before, params, conf_tol),
-                "TD learn: {:?} (f32) vs {:?} (I16F16), margin {m}",
-                repf.outcome,
-                repx.outcome
+                explained,
+                "TD learn: {:?} (f32) vs {:?} (I16F16) beyond a near-tie",
+                repf.outcome, repx.outcome
             );
             return;
         }
@@ -668,12 +603,4 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
             return;
         }
     }
-}
-
-/// Whether the capacity policy acted on a presentation (evicted, merged or dropped).
-fn at_capacity(outcome: &LearnOutcome) -> bool {
-    matches!(
-        outcome,
-        LearnOutcome::Evicted { .. } | LearnOutcome::Dropped | LearnOutcome::Merged { .. }
-    )
 }

@@ -7,7 +7,7 @@
 //!    every [`BATCH`] steps, so the network stays at about N nodes); the time per step is measured
 //!    around the batches, copies excluded.
 //! 3. **Reference**: the same network is copied into the `f64` reference implementation
-//!    ([`crate::reference`]), which goes on the same way.
+//!    (`falcon_reference`), which goes on the same way.
 //! 4. **Roofline**: one streaming pass that reads every template weight of the N nodes once and
 //!    takes the fuzzy AND (minimum) with an input and sums it, per node: the least work any
 //!    implementation that reads each weight once per step can do.
@@ -25,7 +25,8 @@ use rand_pcg::Pcg32;
 
 use crate::error::Error;
 use crate::falcon::{next_of, valid};
-use crate::reference::{RefNext, RefParams, RefTdAgent, RefTdRule};
+use falcon_reference::lockstep::widen_nodes;
+use falcon_reference::{RefNext, RefParams, RefTdAgent, RefTdRule};
 
 /// Steps between fresh copies of the grown agent.
 pub const BATCH: usize = 500;
@@ -165,7 +166,7 @@ fn reference_copy(agent: &Core) -> RefTdAgent {
     params.capacity = MAX_NODES;
     let mut r = RefTdAgent::new(params, 18, 5);
     r.set_epsilon(f64::from(agent.epsilon()));
-    *r.network_mut().nodes_mut() = crate::compare::widen_nodes(agent.network().categories());
+    *r.network_mut().nodes_mut() = widen_nodes(agent.network().categories());
     r
 }
 

@@ -12,8 +12,6 @@
 //! - [`options`]: the reward setting and the spec's open options as the command line names
 //!   them, and the parameters they make;
 //! - [`plot`]: SVG and PNG line charts, in pure Rust;
-//! - [`mod@reference`]: an independent `f64` implementation of FALCON written straight from the spec,
-//!   the judge of the optimized core;
 //! - [`falcon`]: the TD-FALCON and R-FALCON wrappers that `run` trains and `eval` and `inspect`
 //!   load;
 //! - [`baselines`]: BP-Q, direct NDP and tabular Q-learning behind the same trait;
@@ -21,8 +19,8 @@
 //! - [`report`]: the block table, JSON and CSV documents, learning-curve charts;
 //! - [`persist`]: snapshot files of trained agents, greedy evaluation, their description;
 //! - [`sweep`]: the rows and table of the capacity sweep;
-//! - [`compare`]: the core against the reference, in lockstep on the same trials;
-//! - [`mod@bench`]: the core's step against the reference and a roofline;
+//! - [`mod@bench`]: the core's step against the `f64` reference (`falcon-reference`) and a
+//!   roofline;
 //! - [`paper`]: the report of every agent in both reward settings beside the paper's claims;
 //! - [`cli`]: the command line, one module per subcommand.
 //!
@@ -32,7 +30,6 @@ pub mod agents;
 pub mod baselines;
 pub mod bench;
 pub mod cli;
-pub mod compare;
 pub mod error;
 pub mod experiment;
 pub mod falcon;
@@ -41,6 +38,5 @@ pub mod options;
 pub mod paper;
 pub mod persist;
 pub mod plot;
-pub mod reference;
 pub mod report;
 pub mod sweep;

@@ -3,7 +3,8 @@
 //! Both are fed the same scripted input streams and whole minefield episodes; at every
 //! presentation they must pick the same winner node (except documented near-ties, when the
 //! reference's top two choice values differ by less than the choice tolerance), learn with the
-//! same outcome (except a documented near-tie found by `host_sim::compare::learning_near_tie`),
+//! same outcome (except a documented near-tie found by the engine's replay,
+//! `falcon_reference::lockstep::replay`),
 //! hold the same number of nodes, and agree on Q values, templates and confidences within the
 //! tolerances of the table in `common/mod.rs`. Near-ties are counted and must stay rare.
 
@@ -11,13 +12,47 @@ mod common;
 
 use common::*;
 use falcon_core::{ActionSet, Params, TdRule};
-use host_sim::agents::AgentKind;
-use host_sim::cli::Reward;
-use host_sim::compare::{self, Comparison, LockstepSpec};
-use host_sim::reference::{
+use falcon_reference::lockstep::minefield::{self, Agent, Comparison, Spec};
+use falcon_reference::lockstep::{self, replay::SearchEnd};
+use falcon_reference::{
     RefDecayOn, RefNetwork, RefOnCapacity, RefParams, RefPolicy, RefQReadout, RefSarsaMode,
     RefTdRule, RefTieBreak,
 };
+
+/// The reward settings of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Reward {
+    Immediate,
+    Delayed,
+}
+
+impl Reward {
+    fn preset(self) -> Params {
+        match self {
+            Self::Immediate => Params::immediate_reward(),
+            Self::Delayed => Params::delayed_reward(),
+        }
+    }
+
+    fn field(self) -> ::minefield::Config {
+        ::minefield::Config {
+            reward: match self {
+                Self::Immediate => ::minefield::RewardScheme::Immediate,
+                Self::Delayed => ::minefield::RewardScheme::Delayed,
+            },
+            ..::minefield::Config::PAPER
+        }
+    }
+}
+
+/// The FALCON agents of the paper: R-FALCON and TD-FALCON with each rule.
+const AGENTS: [Option<TdRule>; 5] = [
+    None,
+    Some(TdRule::QLearning),
+    Some(TdRule::BoundedQLearning),
+    Some(TdRule::Sarsa),
+    Some(TdRule::BoundedSarsa),
+];
 
 /// The reference's parameters for a core preset, against the reference's own preset.
 fn assert_mirrors(core: &Params, reference: &RefParams) {
@@ -101,15 +136,7 @@ fn the_presets_of_both_implementations_agree() {
     assert_eq!(m.capacity, 64);
     // Greedy exploration has no counterpart (the reference's ε = 0 still draws).
     p.exploration = falcon_core::Exploration::Greedy;
-    assert!(compare::reference_params(&p, 64).is_err());
-}
-
-#[test]
-fn the_compare_command_uses_the_tolerances_of_the_table() {
-    assert_eq!(compare::CHOICE_TOLERANCE, CHOICE_TOL);
-    assert_eq!(compare::MATCH_TOLERANCE, MATCH_TOL);
-    assert_eq!(compare::Q_TOLERANCE, Q_TOL);
-    assert_eq!(compare::CONFIDENCE_TOLERANCE, CONFIDENCE_TOL);
+    assert!(lockstep::reference_params(&p, 64).is_err());
 }
 
 /// Spec §3 sanity values, on both sides.
@@ -241,7 +268,7 @@ fn scripted_reactive_streams_agree() {
 /// A scripted corridor for the TD agents: positions 0..8 coded as minefield-like states; action
 /// 2 moves forward, 1 and 3 stay, 0 and 4 hit a mine; the end of the corridor is the target and
 /// the 20th move a timeout.
-fn corridor(rule: TdRule, reward: Reward, seed: u64, trials: usize) -> TdTally {
+fn corridor(rule: TdRule, reward: Reward, seed: u64, trials: usize) -> lockstep::Record {
     let mut params = reward.preset();
     params.td.rule = rule;
     let mut pair = TdPair::<18, 5, 128>::new(&params, seed);
@@ -284,7 +311,7 @@ fn corridor(rule: TdRule, reward: Reward, seed: u64, trials: usize) -> TdTally {
         }
         pair.end_trial();
     }
-    pair.tally
+    pair.record().clone()
 }
 
 #[test]
@@ -298,7 +325,7 @@ fn scripted_td_agents_agree_for_every_rule() {
         for reward in [Reward::Delayed, Reward::Immediate] {
             let t = corridor(rule, reward, 7, 150);
             assert!(t.steps > 500, "{rule:?} {reward:?}: {t:?}");
-            let ties = t.action_near_ties + t.winner_near_ties + t.learn_near_ties;
+            let ties = t.action_near_ties + t.near_ties + t.learn_near_ties;
             assert!(ties * 100 <= t.steps, "{rule:?} {reward:?}: {t:?}");
             assert!(t.max_q_diff <= Q_TOL && t.max_q_new_diff <= Q_TOL);
         }
@@ -333,28 +360,39 @@ fn value_queries_match_single_predictions() {
     }
 }
 
-fn spec(kind: AgentKind, reward: Reward, trials: u32, seed: u64, capacity: usize) -> LockstepSpec {
-    LockstepSpec {
-        kind,
-        params: reward.preset(),
-        field: compare::field_config(reward),
+/// A minefield lockstep spec: field seed `seed`, an agent seed derived from it (`host-sim
+/// compare` derives both from its experiment seed; any seeds make a valid comparison).
+fn spec(agent: Option<TdRule>, reward: Reward, trials: u32, seed: u64) -> Spec {
+    let mut params = reward.preset();
+    if let Some(rule) = agent {
+        params.td.rule = rule;
+    }
+    Spec {
+        agent: if agent.is_some() {
+            Agent::Td
+        } else {
+            Agent::Reactive
+        },
+        params,
+        field: reward.field(),
         trials,
-        seed,
-        capacity,
+        field_seed: seed,
+        agent_seed: seed.wrapping_mul(31).wrapping_add(7),
         strict: false,
     }
 }
 
 /// The lockstep result is clean: nothing unexplained, equal node counts, values within
 /// tolerance, near-ties rare.
-fn assert_conforms(c: &Comparison, label: &str) {
+fn assert_conforms(comparison: &Comparison, label: &str) {
+    let c = &comparison.record;
     assert_eq!(c.unexplained, 0, "{label}: {:#?}", c.first_unexplained);
     assert_eq!(c.node_count_diff_max, 0, "{label}");
-    assert_eq!(c.core_nodes, c.reference_nodes, "{label}");
+    assert_eq!(comparison.core_nodes, comparison.reference_nodes, "{label}");
     assert!(
-        c.action_agreement >= 0.999,
+        comparison.action_agreement >= 0.999,
         "{label}: {}",
-        c.action_agreement
+        comparison.action_agreement
     );
     assert!(c.max_q_diff <= Q_TOL, "{label}: {}", c.max_q_diff);
     assert!(c.max_q_new_diff <= Q_TOL, "{label}: {}", c.max_q_new_diff);
@@ -381,22 +419,22 @@ fn assert_conforms(c: &Comparison, label: &str) {
 
 #[test]
 fn whole_minefield_episodes_agree_for_every_agent() {
-    for kind in AgentKind::ALL {
+    for kind in AGENTS {
         for reward in [Reward::Delayed, Reward::Immediate] {
-            let c = compare::lockstep(&spec(kind, reward, 150, 11, 1024)).unwrap();
+            let c = minefield::run::<1024>(&spec(kind, reward, 150, 11)).unwrap();
             let label = format!("{kind:?} {reward:?}");
             assert_conforms(&c, &label);
-            assert!(c.steps > 1000, "{label}");
+            assert!(c.record.steps > 1000, "{label}");
             assert!(c.core_nodes > 10, "{label}: networks grow");
-            assert!(c.winner_queries >= c.steps, "{label}");
+            assert!(c.record.winner_queries >= c.record.steps, "{label}");
         }
     }
 }
 
 #[test]
 fn minefield_episodes_agree_under_eviction() {
-    for kind in [AgentKind::R, AgentKind::Bq, AgentKind::S] {
-        let c = compare::lockstep(&spec(kind, Reward::Immediate, 150, 5, 16)).unwrap();
+    for kind in [None, Some(TdRule::BoundedQLearning), Some(TdRule::Sarsa)] {
+        let c = minefield::run::<16>(&spec(kind, Reward::Immediate, 150, 5)).unwrap();
         assert_conforms(&c, &format!("{kind:?} at capacity 16"));
         assert_eq!(c.core_nodes, 16);
     }
@@ -412,17 +450,17 @@ fn minefield_episodes_agree_under_eviction() {
 /// (`strict`) a learning near-tie makes the networks part.
 #[test]
 fn minefield_near_ties_are_documented() {
-    let mut s = spec(AgentKind::S, Reward::Immediate, 300, 11, 1024);
-    let c = compare::lockstep(&s).unwrap();
+    let mut s = spec(Some(TdRule::Sarsa), Reward::Immediate, 300, 11);
+    let c = minefield::run::<1024>(&s).unwrap();
     assert_conforms(&c, "S immediate");
-    if let Some(d) = &c.first_divergence {
+    if let Some(d) = &c.record.first_divergence {
         let why = d.near_tie.as_ref().expect("explained");
         assert!(!why.is_empty());
     }
     s.strict = true;
-    let strict = compare::lockstep(&s).unwrap();
+    let strict = minefield::run::<1024>(&s).unwrap().record;
     assert_eq!(strict.node_resyncs, 0);
-    if c.learn_near_ties > 0 {
+    if c.record.learn_near_ties > 0 {
         assert!(
             strict.max_weight_diff > Q_TOL || strict.node_count_diff_max > 0,
             "without re-synchronization the networks part"
@@ -435,7 +473,7 @@ fn minefield_near_ties_are_documented() {
 #[test]
 fn reference_networks_take_minefield_inputs() {
     let mut net = RefNetwork::new([18, 5, 2], RefParams::delayed());
-    let mut env = minefield::Minefield::new(minefield::Config::PAPER, 4).unwrap();
+    let mut env = ::minefield::Minefield::new(::minefield::Config::PAPER, 4).unwrap();
     let mut obs = env.observation();
     for _ in 0..30 {
         let s = widen(&obs.state);
@@ -482,7 +520,7 @@ fn overwrite_keeps_the_confidence_in_both() {
         out,
         falcon_core::LearnOutcome::Overwritten { index: 0 }
     ));
-    assert_eq!(core_outcome(&out), ref_outcome(&ref_out));
+    assert_eq!(SearchEnd::of_core(&out), SearchEnd::of_reference(&ref_out));
     let core = pair.core.categories()[0].confidence();
     let reference = pair.reference.node(0).confidence;
     assert!(

@@ -4,33 +4,51 @@
 mod common;
 
 use common::*;
-use falcon_core::{ActionSet, Falcon, InputPolicy, LearnOutcome, Params, Pattern, TdFalcon};
-use host_sim::agents::AgentKind;
-use host_sim::cli::Reward;
-use host_sim::compare::{self, LockstepSpec};
+use falcon_core::{
+    ActionSet, Falcon, InputPolicy, LearnOutcome, Params, Pattern, TdFalcon, TdRule,
+};
+use falcon_reference::lockstep::minefield::{self, Agent, Comparison, Spec};
 
-fn lockstep(
-    kind: AgentKind,
-    reward: Reward,
-    params: Params,
-    capacity: usize,
+/// Minefield trials in lockstep at capacity `C` (small capacities, off `host-sim`'s menu), with
+/// immediate reward when `immediate`; nothing unexplained, equal node counts, values within
+/// tolerance.
+fn lockstep<const C: usize>(
+    rule: Option<TdRule>,
+    immediate: bool,
+    mut params: Params,
     trials: u32,
-) -> compare::Comparison {
-    let c = compare::lockstep(&LockstepSpec {
-        kind,
+) -> Comparison {
+    let agent = match rule {
+        Some(rule) => {
+            params.td.rule = rule;
+            Agent::Td
+        }
+        None => Agent::Reactive,
+    };
+    let field = ::minefield::Config {
+        reward: if immediate {
+            ::minefield::RewardScheme::Immediate
+        } else {
+            ::minefield::RewardScheme::Delayed
+        },
+        ..::minefield::Config::PAPER
+    };
+    let spec = Spec {
+        agent,
         params,
-        field: compare::field_config(reward),
+        field,
         trials,
-        seed: 9,
-        capacity,
+        field_seed: 9,
+        agent_seed: 10,
         strict: false,
-    })
-    .unwrap();
-    let label = format!("{kind:?} {reward:?} capacity {capacity}");
-    assert_eq!(c.unexplained, 0, "{label}: {:#?}", c.first_unexplained);
-    assert_eq!(c.node_count_diff_max, 0, "{label}");
-    assert!(c.max_q_diff <= Q_TOL, "{label}");
-    assert!(c.max_weight_diff <= Q_TOL, "{label}");
+    };
+    let c = minefield::run::<C>(&spec).unwrap();
+    let label = format!("{rule:?} immediate {immediate} capacity {C}");
+    let r = &c.record;
+    assert_eq!(r.unexplained, 0, "{label}: {:#?}", r.first_unexplained);
+    assert_eq!(r.node_count_diff_max, 0, "{label}");
+    assert!(r.max_q_diff <= Q_TOL, "{label}");
+    assert!(r.max_weight_diff <= Q_TOL, "{label}");
     assert!(
         c.action_agreement >= 0.99,
         "{label}: {}",
@@ -88,8 +106,12 @@ fn capacity_one_networks_agree_and_stay_within_it() {
 
 #[test]
 fn capacity_one_agents_agree_on_the_minefield() {
-    for kind in [AgentKind::R, AgentKind::Bq, AgentKind::Bs] {
-        let c = lockstep(kind, Reward::Delayed, Params::delayed_reward(), 1, 80);
+    for rule in [
+        None,
+        Some(TdRule::BoundedQLearning),
+        Some(TdRule::BoundedSarsa),
+    ] {
+        let c = lockstep::<1>(rule, false, Params::delayed_reward(), 80);
         assert_eq!((c.core_nodes, c.reference_nodes), (1, 1));
     }
 }
@@ -117,8 +139,8 @@ fn vigilance_zero_resonates_with_the_first_candidate() {
     }
     // Everything generalizes into very few nodes.
     assert!(pair.core.len() <= 10, "{}", pair.core.len());
-    for kind in [AgentKind::Bq, AgentKind::R] {
-        lockstep(kind, Reward::Immediate, p, 64, 80);
+    for rule in [Some(TdRule::BoundedQLearning), None] {
+        lockstep::<64>(rule, true, p, 80);
     }
 }
 
@@ -138,9 +160,9 @@ fn vigilance_one_shares_nodes_only_between_identical_patterns() {
         }
     }
     assert_eq!(pair.core.len(), 10);
-    for kind in [AgentKind::Q, AgentKind::R] {
+    for rule in [Some(TdRule::QLearning), None] {
         // Every new state makes a node: few trials keep it fast.
-        lockstep(kind, Reward::Delayed, p, 1024, 25);
+        lockstep::<1024>(rule, false, p, 25);
     }
 }
 
@@ -187,7 +209,7 @@ fn all_zero_and_all_one_inputs() {
             pair.learn(1.0, Then::Success);
             pair.end_trial();
         }
-        let q = pair.core.q_values(&state, ActionSet::all(3)).unwrap();
+        let q = pair.core().q_values(&state, ActionSet::all(3)).unwrap();
         assert!(q.iter().flatten().all(|v| (0.0..=1.0).contains(v)), "{q:?}");
     }
     // And the uncommitted network predicts Q_0 for them.

@@ -19,12 +19,12 @@
 mod common;
 
 use common::{
-    Script, core_outcome, minefield_state, one_hot, ref_outcome, ref_params, widen, widen_nodes,
-    widen_scalars as wide, winner,
+    Script, minefield_state, one_hot, ref_params, widen, widen_nodes, widen_scalars as wide, winner,
 };
 use falcon_core::{Falcon, InputPolicy, Params, Pattern, Scalar};
+use falcon_reference::RefNetwork;
+use falcon_reference::lockstep::replay::SearchEnd;
 use fixed::types::I16F16;
-use host_sim::reference::RefNetwork;
 
 /// Choice values of the fixed-point core against the reference, and the near-tie margin.
 const CHOICE_TOL: f64 = 2e-4;
@@ -102,10 +102,13 @@ fn stream(seed: u64, presentations: u64) -> Tally {
             wide_gamma,
         );
         tally.presentations += 1;
-        if matches!(core_outcome(&out).0, "evicted" | "merged") {
+        if matches!(
+            SearchEnd::of_core(&out),
+            SearchEnd::Evicted(_) | SearchEnd::Merged(_)
+        ) {
             tally.evictions += 1;
         }
-        if core_outcome(&out) != ref_outcome(&r) {
+        if SearchEnd::of_core(&out) != SearchEnd::of_reference(&r) {
             tally.learn_near_ties += 1;
             *reference.nodes_mut() = widen_nodes(core.categories());
         }

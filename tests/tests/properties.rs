@@ -251,7 +251,10 @@ proptest! {
         stream in prop::collection::vec((presentation(), 0u8..4, 1u32..8), 2..40),
     ) {
         let run = |check: bool| -> Result<(Vec<usize>, TdFalcon<f32, STATE, ACTION, CAP>), TestCaseError> {
+            // The checked run goes through the lockstep engine; the plain one is the core alone.
             let mut pair = TdPair::<STATE, ACTION, CAP>::new(&p, seed);
+            let mut plain = TdFalcon::<f32, STATE, ACTION, CAP>::new(&p.check().unwrap());
+            let mut rng = Pcg32::seed_from_u64(seed);
             let mut actions = Vec::new();
             let mut iter = stream.iter().peekable();
             while let Some((x, kind, mask)) = iter.next() {
@@ -259,7 +262,7 @@ proptest! {
                 let a = if check {
                     pair.act(&x.state, valid)
                 } else {
-                    pair.core.act(&x.state, ActionSet::from_mask(*mask), &mut pair.rng_core).unwrap()
+                    plain.act(&x.state, ActionSet::from_mask(*mask), &mut rng).unwrap()
                 };
                 prop_assert!(ActionSet::from_mask(*mask).contains(a));
                 actions.push(a);
@@ -281,16 +284,17 @@ proptest! {
                         Then::Truncated(s, m) => Next::Truncated { state: s, valid: ActionSet::from_mask(u32::from(m)) },
                         Then::Continue(s, m) => Next::Continue { state: s, valid: ActionSet::from_mask(u32::from(m)) },
                     };
-                    pair.core.learn(r, next, &mut pair.rng_core).unwrap();
+                    plain.learn(r, next, &mut rng).unwrap();
                 }
-                let q = pair.core.q_values(&x.state, ActionSet::all(ACTION)).unwrap();
+                let core = if check { pair.core() } else { &plain };
+                let q = core.q_values(&x.state, ActionSet::all(ACTION)).unwrap();
                 prop_assert!(q.iter().flatten().all(|v| (0.0..=1.0).contains(v)));
-                network_invariants(pair.core.network())?;
+                network_invariants(core.network())?;
                 if !matches!(then, Then::Continue(..)) {
-                    if check { pair.end_trial() } else { pair.core.end_trial() }
+                    if check { pair.end_trial() } else { plain.end_trial() }
                 }
             }
-            Ok((actions, pair.core))
+            Ok((actions, if check { pair.core().clone() } else { plain }))
         };
         let (a1, core1) = run(true)?;
         let (a2, core2) = run(false)?;

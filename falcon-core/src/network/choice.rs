@@ -16,6 +16,12 @@ use crate::category::Category;
 use crate::field::{Pattern, one_hot_index};
 use crate::scalar::Scalar;
 
+/// Template matching on every channel: |x_k ∧ w_k| ≥ ρ_k·|x_k| (Eq. 3 without a division), the
+/// test of a prediction with vigilance (here) and of the learning search (`search`).
+pub(super) fn passes<S: Scalar>(overlap: &[S; 3], x_norms: &[S; 3], rho: &[S; 3]) -> bool {
+    (0..3).all(|k| S::ratio_at_least(overlap[k], x_norms[k], rho[k]))
+}
+
 /// The winner of a code competition.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -308,7 +314,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 return choice;
             };
             let o = self.match_overlaps(j, &p);
-            if super::search::passes(&o, &input_norms, &self.params.prediction_vigilance) {
+            if passes(&o, &input_norms, &self.params.prediction_vigilance) {
                 return choice;
             }
             previous = Some((choice.value, j));

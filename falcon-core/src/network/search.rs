@@ -18,7 +18,7 @@
 //! next candidate among the rest. The visits that matter are exactly those of the full search,
 //! in the same order.
 
-use super::choice::{PassValues, Presentation, after, input_norms};
+use super::choice::{PassValues, Presentation, after, input_norms, passes};
 use super::{Choice, Network, Winner, oracle};
 use crate::field::Pattern;
 use crate::scalar::Scalar;
@@ -80,11 +80,6 @@ impl LearnOutcome {
     pub fn changed_nodes(&self) -> impl Iterator<Item = usize> + Clone {
         self.index().into_iter()
     }
-}
-
-/// The vigilance test on every channel: |x_k ∧ w_k| ≥ ρ_k·|x_k| (Eq. 3 without a division).
-pub(super) fn passes<S: Scalar>(overlap: &[S; 3], x_norms: &[S; 3], rho: &[S; 3]) -> bool {
-    (0..3).all(|k| S::ratio_at_least(overlap[k], x_norms[k], rho[k]))
 }
 
 impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>

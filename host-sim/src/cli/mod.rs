@@ -5,14 +5,15 @@
 //!
 //! Each subcommand's module holds its arguments and the glue that calls the work, which lives
 //! below the command line (`crate::experiment`, `crate::report`, `crate::persist`,
-//! `crate::paper`, `crate::sweep`, `crate::bench`, `crate::compare`); nothing below imports this
-//! module. `compare`'s arguments and glue are still in `crate::compare`.
+//! `crate::paper`, `crate::sweep`, `crate::bench`, and the lockstep engine of
+//! `falcon_reference`); nothing below imports this module.
 //!
 //! Every error prints one line on stderr (`error: <text>`, [`Error`]) and exits with status 2.
 
 pub mod args;
 pub mod bench;
 pub mod capacity_sweep;
+pub mod compare;
 pub mod eval;
 pub mod headline;
 pub mod inspect;
@@ -46,7 +47,7 @@ pub enum Command {
     /// Every agent in both reward settings: a Markdown report and the paper's figures.
     Paper(paper::PaperArgs),
     /// Run the core and the f64 reference implementation in lockstep and compare them.
-    Compare(crate::compare::CompareArgs),
+    Compare(compare::CompareArgs),
     /// Play greedy trials with a saved agent (no learning) and report its success rate.
     Eval(eval::EvalArgs),
     /// Describe a saved agent: parameters, nodes, a confidence histogram, its rules.
@@ -64,7 +65,7 @@ pub fn main() -> i32 {
     let result = match cli.command {
         Some(Command::Run(args)) => run::run(&args),
         Some(Command::Paper(args)) => paper::paper(&args),
-        Some(Command::Compare(args)) => crate::compare::compare(&args),
+        Some(Command::Compare(args)) => compare::compare(&args),
         Some(Command::Eval(args)) => eval::eval(&args),
         Some(Command::Inspect(args)) => inspect::inspect(&args),
         Some(Command::Bench(args)) => bench::bench(&args),

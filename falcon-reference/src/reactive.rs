@@ -1,4 +1,4 @@
-//! R-FALCON, the reactive agent (spec §5), with node confidence (spec §8).
+//! R-FALCON, the reactive agent (§5), with node confidence (§8).
 //!
 //! - [`RefReactiveAgent::act`] presents (S, N = all ones, (1, 0)) with the R-FALCON contribution
 //!   parameters (default (1, 0, 0): choice on the state channel only) and no vigilance. The
@@ -12,22 +12,22 @@
 //!   learning landed on; otherwise it is penalized: learn (S, 1 − one-hot(a), (r, 1 − r)) and
 //!   penalize that node. Then the step ends (confidence decay).
 //!
-//! Choices where the spec is silent:
+//! Choices where the paper is silent (docs/algorithm.md §9):
 //! - since the action is chosen among the *valid* actions only, the fallback "the chosen action
-//!   is invalid" of \[R\] cannot occur; when every valid action has template value 0 the tie rule
+//!   is invalid" of the authors' lab code cannot occur; when every valid action has template value 0 the tie rule
 //!   picks uniformly among all valid actions, which is the same single `below(|V|)` draw as the
 //!   fallback;
 //! - "node J" of reinforce/penalize is the node that holds the pattern after the learning
-//!   presentation (resonated, committed, evicted into or overwritten; none if dropped), as \[R\]
+//!   presentation (resonated, committed, evicted into or overwritten; none if dropped), as the authors' lab code
 //!   applies it to the node selected by the learning search;
 //! - with `rfalcon_learn_on_terminal_only`, a non-terminal step learns nothing but still
 //!   updates r_prev and (with `RefDecayOn::Step`) ends the step.
 
 use rand_core::Rng;
 
-use super::network::{RefLearnOutcome, RefNetwork};
-use super::params::{RefDecayOn, RefParams, RefTieBreak};
-use super::policy::{below, max_ties, valid_actions};
+use crate::network::{RefLearnOutcome, RefNetwork};
+use crate::params::{RefDecayOn, RefParams, RefTieBreak};
+use crate::policy::{below, max_ties, valid_actions};
 
 /// Diagnostics of one [`RefReactiveAgent::learn`] call.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,7 +49,7 @@ struct Pending {
     action: usize,
 }
 
-/// The reference R-FALCON agent (spec §5).
+/// The reference R-FALCON agent (§5).
 #[derive(Debug, Clone)]
 pub struct RefReactiveAgent {
     params: RefParams,
@@ -126,7 +126,7 @@ impl RefReactiveAgent {
         (winner, template)
     }
 
-    /// Chooses the action at `state` (spec §5, Eq.(5) and the fallback) and remembers S, a.
+    /// Chooses the action at `state` (§5, Eq.(5) and the fallback) and remembers S, a.
     ///
     /// # Panics
     /// If no action is valid, or `state` does not fit the network.
@@ -168,7 +168,7 @@ impl RefReactiveAgent {
             .action = action;
     }
 
-    /// Learns from the reward `reward` ∈ [0, 1] of the last move (spec §5, "Learning after each
+    /// Learns from the reward `reward` ∈ [0, 1] of the last move (§5, "Learning after each
     /// move"), sets r_prev ← r, and ends the step.
     ///
     /// `terminal` is `true` when the move reached the target or hit a mine; it matters only with
@@ -236,8 +236,8 @@ impl RefReactiveAgent {
 
 #[cfg(test)]
 mod tests {
-    use super::super::policy::tests::Script;
     use super::*;
+    use crate::policy::tests::Script;
 
     fn state(sonar: [f64; 5], bearing: usize) -> Vec<f64> {
         let mut s: Vec<f64> = sonar.to_vec();

@@ -1,5 +1,5 @@
 //! The fixed random-number protocol and the action-selection rules built on it
-//! (spec §6.3 for ε-greedy and softmax, §5 for R-FALCON ties and fallback).
+//! (§6.3 for ε-greedy and softmax, §5 for R-FALCON ties and fallback).
 //!
 //! The optimized core is run in lockstep against this reference, so the exact sequence of
 //! `next_u32` calls is part of the contract:
@@ -83,7 +83,7 @@ pub fn max_ties(candidates: &[(usize, f64)]) -> Vec<usize> {
 }
 
 /// ε-greedy over `candidates` = `(action, Q)` for the valid actions in increasing order
-/// (spec §6.3 with the protocol of the module docs).
+/// (§6.3 with the protocol of the module docs).
 ///
 /// # Panics
 /// If `candidates` is empty.

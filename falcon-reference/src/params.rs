@@ -1,17 +1,17 @@
-//! Parameters of the reference implementation (spec §2, with the options of §3-§6, §8 and §11).
+//! Parameters of the reference implementation (§2, with the options of §3-§6, §8 and §9).
 //!
-//! Everything is `f64` and every option the spec lists has a field here. The two presets
+//! Everything is `f64` and every option of docs/algorithm.md has a field here. The two presets
 //! [`RefParams::delayed`] and [`RefParams::immediate`] differ only in the TD discount factor
-//! (0.9 and 0.5, spec §2 "γ (TD)" and §11 #8).
+//! (0.9 and 0.5, §2 "γ (TD)" and §9).
 
 /// What the network does when the learning search settles on the uncommitted node while the
-/// number of committed nodes already equals the capacity (spec §8, product policy item 3 and 5).
+/// number of committed nodes already equals the capacity (§8, product policy item 3 and 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RefOnCapacity {
     /// Replace, in place, the committed node with the lowest confidence (ties: least recently
-    /// used, then lowest index), never a node used in the current step (spec §8 item 3).
+    /// used, then lowest index), never a node used in the current step (§8 item 3).
     EvictLowestConfidence,
-    /// Drop the pattern: nothing is learned (the reference-code behaviour \[R\]).
+    /// Drop the pattern: nothing is learned (the reference-code behaviour the authors' lab code).
     RefuseToLearn,
     /// \[X\] The product's default since the capacity work: give up redundant knowledge. Two
     /// nodes, or a node and the input, are compatible when their action templates and their
@@ -19,17 +19,17 @@ pub enum RefOnCapacity {
     /// closeness is the state overlap |a1 ∧ b1|. Of the closest compatible (node, input) pair
     /// whose node value w3\[0\] is at least the input's x3\[0\], and the closest compatible pair of
     /// nodes: if the former is at least as close, the input is learned into that node (Eq. 4)
-    /// ([`RefLearnOutcome::Merged`](super::RefLearnOutcome::Merged)); otherwise the less
+    /// ([`RefLearnOutcome::Merged`](crate::RefLearnOutcome::Merged)); otherwise the less
     /// confident node of the pair (then less recently used, then lower index; never one used
     /// in the current step) is replaced by the input. Ties: lowest index, then lowest second
     /// index. With no compatible pair: as `EvictLowestConfidence`.
     EvictRedundant,
 }
 
-/// When node confidences decay (spec §8, product policy item 1: "per step (or per learning
+/// When node confidences decay (§8, product policy item 1: "per step (or per learning
 /// presentation; make it configurable)").
 ///
-/// The decay itself always happens in [`RefNetwork::end_step`](super::RefNetwork::end_step);
+/// The decay itself always happens in [`RefNetwork::end_step`](crate::RefNetwork::end_step);
 /// this option decides when the agents call it. The TD agent learns on every step, so both
 /// settings are identical there; they differ only for R-FALCON with
 /// [`RefParams::rfalcon_learn_on_terminal_only`].
@@ -41,7 +41,7 @@ pub enum RefDecayOn {
     Learn,
 }
 
-/// Node confidence parameters (spec §8, "Published mechanism").
+/// Node confidence parameters (§8, "Published mechanism").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefConfidenceParams {
     /// Confidence of a freshly committed node, c_0 = 0.5.
@@ -74,7 +74,7 @@ impl Default for RefConfidenceParams {
     }
 }
 
-/// The TD rule of TD-FALCON (spec §6.4).
+/// The TD rule of TD-FALCON (§6.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RefTdRule {
     /// Q-FALCON: threshold Q-learning, `clip(Q + α TD)`, Eqs.(9)-(11).
@@ -100,10 +100,10 @@ impl RefTdRule {
 }
 
 /// How a Q value is read from a committed winner's reward template `w = (w1, w2)`
-/// (spec §6.2 and §11 #1). An uncommitted winner always reads as `Q_0`.
+/// (§6.2 and §9). An uncommitted winner always reads as `Q_0`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RefQReadout {
-    /// `Q = w1` (default, \[R\]).
+    /// `Q = w1` (default, the authors' lab code).
     FirstComponent,
     /// `Q = w1 / (w1 + w2)`; when `w1 + w2 = 0` the reference returns 0.5 (see module docs of
     /// `td`).
@@ -112,7 +112,7 @@ pub enum RefQReadout {
     Centroid,
 }
 
-/// The behaviour policy of TD-FALCON (spec §6.3).
+/// The behaviour policy of TD-FALCON (§6.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RefPolicy {
     /// ε-greedy with the schedule of [`RefParams::epsilon`] (default).
@@ -124,7 +124,7 @@ pub enum RefPolicy {
     },
 }
 
-/// The ε schedule (spec §2): start, linear decay per trial, floor.
+/// The ε schedule (§2): start, linear decay per trial, floor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefEpsilonSchedule {
     /// ε_0 = 0.5.
@@ -145,29 +145,29 @@ impl Default for RefEpsilonSchedule {
     }
 }
 
-/// Where the SARSA next action a' comes from (spec §6.4 "Terms inside TD", §11 #4).
+/// Where the SARSA next action a' comes from (§6.4 "Terms inside TD", §9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RefSarsaMode {
     /// a' is drawn by the behaviour policy at s', kept, and executed at the next step if it is
     /// valid there (true on-policy SARSA, default \[X\]).
     OnPolicy,
-    /// a' is drawn for the target only; the next step selects afresh (\[R\]).
+    /// a' is drawn for the target only; the next step selects afresh (the authors' lab code).
     Independent,
 }
 
 /// How R-FALCON breaks ties between valid actions with the same maximal template value
-/// (spec §5, "Action choice").
+/// (§5, "Action choice").
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RefTieBreak {
     /// Uniformly at random among the valid maximal actions (product default \[X\]).
     Random,
-    /// The lowest index (\[R\]).
+    /// The lowest index (the authors' lab code).
     LowestIndex,
 }
 
 /// All parameters of the reference FALCON, R-FALCON and TD-FALCON.
 ///
-/// Channel arrays are indexed `[state, action, reward]` (k = 1, 2, 3 in the spec).
+/// Channel arrays are indexed `[state, action, reward]` (k = 1, 2, 3 in docs/algorithm.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefParams {
     /// Choice parameters α^{ck} = (0.1, 0.1, 0.1), Eq.(1). Must be > 0.
@@ -178,21 +178,21 @@ pub struct RefParams {
     pub gamma: [f64; 3],
     /// Baseline vigilance ρ̄^{ck} = (0.2, 0.2, 0.5) used in learning, Eq.(3).
     pub vigilance: [f64; 3],
-    /// Prediction vigilance ρ_perf = (0, 0, 0) (`perform_vigilance`, spec §3 item 4). When a
+    /// Prediction vigilance ρ_perf = (0, 0, 0) (`perform_vigilance`, §3 item 4). When a
     /// component is > 0, prediction also checks the match of the winner on all three channels and
     /// resets failing winners (no match tracking).
     pub prediction_vigilance: [f64; 3],
-    /// Match-tracking increment ψ = 0.001 (spec §4 item 4, §11 #9).
+    /// Match-tracking increment ψ = 0.001 (§4 item 4, §9).
     pub psi: f64,
     /// Overwrite a committed node whose state template matches perfectly (m^{c1} = 1) but which
-    /// fails on another channel, instead of continuing the search (spec §4 item 5, \[R\]).
+    /// fails on another channel, instead of continuing the search (§4 item 5, the authors' lab code).
     /// Default `false`.
     pub overwrite_on_perfect_state_match: bool,
-    /// Maximum number of committed nodes (default 9999, spec §2).
+    /// Maximum number of committed nodes (default 9999, §2).
     pub capacity: usize,
-    /// Capacity rule (default [`RefOnCapacity::EvictRedundant`], the product's; spec §8).
+    /// Capacity rule (default [`RefOnCapacity::EvictRedundant`], the product's; §8).
     pub on_capacity: RefOnCapacity,
-    /// Node confidence parameters (spec §8).
+    /// Node confidence parameters (§8).
     pub confidence: RefConfidenceParams,
     /// TD rule (default [`RefTdRule::BQ`]).
     pub td_rule: RefTdRule,
@@ -204,7 +204,7 @@ pub struct RefParams {
     pub q0: f64,
     /// Q readout (default [`RefQReadout::FirstComponent`]).
     pub readout: RefQReadout,
-    /// Next-state value M after reaching the target (success): 1 \[R\] (§6.4, §11 #3).
+    /// Next-state value M after reaching the target (success): 1 the authors' lab code (§6.4, §9).
     pub terminal_success_value: f64,
     /// Next-state value M after hitting a mine (failure): 0.
     pub terminal_failure_value: f64,
@@ -215,30 +215,30 @@ pub struct RefParams {
     /// SARSA a' mode (default [`RefSarsaMode::OnPolicy`]).
     pub sarsa_mode: RefSarsaMode,
     /// Q-learning: take `max Q(s', a')` over all actions instead of the valid ones
-    /// (\[R\], §6.4 / §11 #4). Default `false`. (Q values are in [0, 1], so \[R\]'s floor of 0 is
+    /// (the authors' lab code, §6.4 / §9). Default `false`. (Q values are in [0, 1], so the authors' lab code's floor of 0 is
     /// implied.)
     pub q_max_over_all_actions: bool,
-    /// \[R\]-later shortcut `immediate_reward_as_q`: `Q_new = r`, no TD (spec §6.4, §11 #7).
+    /// the lab code's later shortcut `immediate_reward_as_q`: `Q_new = r`, no TD (§6.4, §9).
     /// Default `false`.
     pub immediate_reward_as_q: bool,
-    /// \[R\]-later shortcut `direct_access`: `Q_new = 1` at the target and `0` at a mine
-    /// (spec §6.4 and the §12 lead). Applied after `immediate_reward_as_q`, so it wins on
+    /// the lab code's later shortcut `direct_access`: `Q_new = 1` at the target and `0` at a mine
+    /// (§6.4). Applied after `immediate_reward_as_q`, so it wins on
     /// terminal steps. Default `false`.
     pub direct_access_terminal_q: bool,
-    /// Optional TD-FALCON penalty (spec §8 product policy item 2): when `|TD| > threshold`, the
+    /// Optional TD-FALCON penalty (§8 product policy item 2): when `|TD| > threshold`, the
     /// committed node that won the prediction for the executed action is penalized (before the
     /// learning presentation). Default `None` (off).
     pub td_penalize_threshold: Option<f64>,
-    /// R-FALCON contribution parameters, default (1, 0, 0): state channel only (spec §5, §11 #5).
+    /// R-FALCON contribution parameters, default (1, 0, 0): state channel only (§5, §9).
     pub rfalcon_gamma: [f64; 3],
-    /// R-FALCON learns only on terminal steps (\[S\] reading, spec §5 / §11 #6). Default `false`.
+    /// R-FALCON learns only on terminal steps (the paper's reading, §5 / §9). Default `false`.
     pub rfalcon_learn_on_terminal_only: bool,
-    /// R-FALCON tie-breaking between maximal valid actions (default random, spec §5).
+    /// R-FALCON tie-breaking between maximal valid actions (default random, §5).
     pub rfalcon_tie_break: RefTieBreak,
 }
 
 impl RefParams {
-    /// Delayed-reward preset: every default of spec §2 with discount 0.9.
+    /// Delayed-reward preset: every default of §2 with discount 0.9.
     pub fn delayed() -> Self {
         Self {
             alpha: [0.1, 0.1, 0.1],
@@ -271,7 +271,7 @@ impl RefParams {
         }
     }
 
-    /// Immediate-reward preset: as [`RefParams::delayed`] but with discount 0.5 (spec §2, §11 #8).
+    /// Immediate-reward preset: as [`RefParams::delayed`] but with discount 0.5 (§2, §9).
     pub fn immediate() -> Self {
         Self {
             discount: 0.5,
