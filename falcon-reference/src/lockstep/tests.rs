@@ -299,6 +299,10 @@ fn minefield_runs_compare_every_move() {
         if agent == Agent::Td {
             // ε is compared at the start of every trial, Q_new at every step.
             assert!(r.max_q_new_diff > 0.0 && r.max_q_new_diff <= Q_TOLERANCE);
+            assert!(r.max_epsilon_diff <= 1e-6);
+        } else {
+            // R-FALCON has no ε, and no Q_new.
+            assert_eq!((r.max_epsilon_diff, r.max_q_new_diff), (0.0, 0.0));
         }
     }
 }
@@ -316,7 +320,11 @@ fn a_run_refuses_what_it_cannot_compare() {
     assert!(matches!(minefield::run::<16>(&s), Err(Error::Params(_))));
     let mut s = spec(Agent::Reactive, TdRule::QLearning, 1);
     s.field.size = 0;
-    assert!(matches!(minefield::run::<16>(&s), Err(Error::Field(_))));
+    let e = minefield::run::<16>(&s).unwrap_err();
+    assert!(matches!(e, Error::Field(_)));
+    assert!(e.to_string().starts_with("minefield: "), "{e}");
+    let e = Error::from(Unsupported("clamped inputs"));
+    assert_eq!(e.to_string(), "the reference cannot mirror clamped inputs");
 }
 
 #[test]
@@ -375,4 +383,421 @@ fn the_record_keeps_the_first_divergence_and_the_first_unexplained() {
     r.steps = 4;
     r.action_disagreements = 1;
     assert_eq!(r.action_agreement(), 0.75);
+}
+
+/// What the scripted pair does on one move.
+#[derive(Debug, Clone, Default)]
+struct Move {
+    actions: (usize, usize),
+    core_values: Vec<Option<f64>>,
+    reference_values: Vec<Option<f64>>,
+    /// (core winner, reference winner, choice values, near-tie) of the state's query.
+    winner: Option<(Option<usize>, Option<usize>, (f64, f64), Option<String>)>,
+    /// The core draws one more number than the reference in `act`.
+    extra_draw: bool,
+    q_new_diff: Option<f64>,
+    mismatch: Option<(String, Option<String>)>,
+    nodes: (usize, usize),
+    weights: (f64, f64),
+}
+
+/// A pair that plays a script, to drive the engine's bookkeeping.
+#[derive(Debug, Default)]
+struct Scripted {
+    moves: Vec<Move>,
+    now: usize,
+    followed: Vec<usize>,
+    adopted: usize,
+    trials: usize,
+    ended: usize,
+    epsilon_diff: f64,
+}
+
+impl Scripted {
+    fn current(&self) -> &Move {
+        &self.moves[self.now]
+    }
+}
+
+impl Pair for Scripted {
+    type Report = usize;
+
+    fn begin_trial(&mut self, _start_reward: f32) -> f64 {
+        self.trials += 1;
+        self.epsilon_diff
+    }
+
+    fn query(&self, _state: &[f32], _valid: u8, label: &str) -> record::Query {
+        let m = self.current();
+        record::Query {
+            core_values: m.core_values.clone(),
+            reference_values: m.reference_values.clone(),
+            winners: m
+                .winner
+                .iter()
+                .map(|(core, reference, (tc, tr), near_tie)| record::WinnerPair {
+                    label: format!("{label}the state"),
+                    actions: vec![0, 1],
+                    core: *core,
+                    reference: *reference,
+                    core_choice: *tc,
+                    reference_choice: *tr,
+                    margin: 0.5,
+                    near_tie: near_tie.clone(),
+                })
+                .collect(),
+        }
+    }
+
+    fn next_state_query(&self, _then: Then<'_>) -> Option<record::Query> {
+        None
+    }
+
+    fn act(
+        &mut self,
+        _state: &[f32],
+        _valid: u8,
+        core: &mut rand_pcg::Pcg32,
+        _reference: &mut rand_pcg::Pcg32,
+    ) -> (usize, usize) {
+        if self.current().extra_draw {
+            let _ = rand_core::Rng::next_u32(core);
+        }
+        self.current().actions
+    }
+
+    fn follow(&mut self, action: usize) {
+        self.followed.push(action);
+    }
+
+    fn learn(
+        &mut self,
+        _reward: f32,
+        _then: Then<'_>,
+        _core: &mut rand_pcg::Pcg32,
+        _reference: &mut rand_pcg::Pcg32,
+    ) -> (usize, record::Learned) {
+        let m = self.current().clone();
+        self.now += 1;
+        (
+            self.now,
+            record::Learned {
+                q_new_diff: m.q_new_diff,
+                mismatch: m.mismatch,
+            },
+        )
+    }
+
+    fn end_trial(&mut self) {
+        self.ended += 1;
+    }
+
+    fn nodes(&self) -> (usize, usize) {
+        self.moves[self.now - 1].nodes
+    }
+
+    fn weight_diff(&self) -> (f64, f64) {
+        self.moves[self.now - 1].weights
+    }
+
+    fn adopt_core_nodes(&mut self) {
+        self.adopted += 1;
+    }
+}
+
+/// Plays `moves` as one trial; returns the engine.
+fn play(moves: Vec<Move>, strict: bool) -> Lockstep<Scripted> {
+    let n = moves.len();
+    let pair = Scripted {
+        moves,
+        epsilon_diff: 0.25,
+        ..Scripted::default()
+    };
+    let mut lock = Lockstep::new(pair, 5, strict);
+    lock.begin_trial(0.0);
+    for i in 0..n {
+        let a = lock.act(&[0.5], 0b11);
+        assert_eq!(a, lock.pair().moves[i].actions.0, "the core's action");
+        assert_eq!(lock.learn(0.0, Then::Success), i + 1, "the core's report");
+    }
+    lock.end_trial();
+    lock
+}
+
+fn agreeing() -> Move {
+    Move {
+        actions: (1, 1),
+        core_values: vec![Some(0.25), Some(0.5)],
+        reference_values: vec![Some(0.25), Some(0.5 + 1e-7)],
+        winner: Some((Some(0), Some(0), (0.75, 0.75 + 2e-7), None)),
+        q_new_diff: Some(3e-7),
+        nodes: (2, 2),
+        weights: (1e-7, 2e-6),
+        ..Move::default()
+    }
+}
+
+#[test]
+fn agreeing_moves_record_the_largest_differences_only() {
+    let lock = play(vec![agreeing(), agreeing()], false);
+    let r = lock.record();
+    let p = lock.pair();
+    assert_eq!((p.trials, p.ended, p.adopted), (1, 1, 0));
+    assert!(p.followed.is_empty());
+    assert_eq!((r.steps, r.presentations, r.winner_queries), (2, 2, 2));
+    assert_eq!(r.max_epsilon_diff, 0.25);
+    assert!((r.max_q_diff - 1e-7).abs() < 1e-12 && (r.max_choice_diff - 2e-7).abs() < 1e-12);
+    assert_eq!(
+        (r.max_q_new_diff, r.max_weight_diff, r.max_confidence_diff),
+        (3e-7, 1e-7, 2e-6)
+    );
+    assert_eq!(
+        r.unexplained + r.rng_resyncs + r.node_resyncs + r.weight_mismatches,
+        0
+    );
+    assert_eq!(r.first_divergence, None);
+    assert_eq!(r.action_agreement(), 1.0);
+}
+
+#[test]
+fn an_action_near_tie_is_explained_followed_and_resynchronized() {
+    let tie = Move {
+        actions: (0, 1),
+        reference_values: vec![Some(0.5), Some(0.5 + 1e-6)],
+        q_new_diff: Some(0.125),
+        ..agreeing()
+    };
+    let lock = play(vec![tie.clone()], false);
+    let r = lock.record();
+    assert_eq!(
+        (r.action_disagreements, r.action_near_ties, r.unexplained),
+        (1, 1, 0)
+    );
+    assert_eq!(lock.pair().followed, vec![0]);
+    assert_eq!((r.node_resyncs, lock.pair().adopted), (1, 1));
+    // Q_new after a near-tie is not a rounding difference.
+    assert_eq!(r.max_q_new_diff, 0.0);
+    let d = r.first_divergence.as_ref().unwrap();
+    assert_eq!(d.kind, DivergenceKind::Action);
+    assert_eq!((d.core_action, d.reference_action), (Some(0), Some(1)));
+    assert!(d.near_tie.as_ref().unwrap().contains("differ by"));
+    assert_eq!(r.action_agreement(), 0.0);
+    // Strict: the same, but the reference keeps its nodes.
+    let strict = play(vec![tie], true);
+    assert_eq!(
+        (strict.record().node_resyncs, strict.pair().adopted),
+        (0, 0)
+    );
+    assert_eq!(strict.record().action_near_ties, 1);
+}
+
+#[test]
+fn an_action_disagreement_without_a_near_tie_is_unexplained() {
+    let m = Move {
+        actions: (0, 1),
+        reference_values: vec![Some(0.25), Some(0.5)],
+        ..agreeing()
+    };
+    let lock = play(vec![agreeing(), m], false);
+    let r = lock.record();
+    assert_eq!(
+        (r.action_near_ties, r.unexplained, r.node_resyncs),
+        (0, 1, 0)
+    );
+    let d = r.first_unexplained.as_ref().unwrap();
+    assert_eq!((d.kind, d.trial, d.step), (DivergenceKind::Action, 1, 2));
+    assert_eq!(r.first_divergence, r.first_unexplained);
+}
+
+#[test]
+fn a_winner_near_tie_explains_the_rest_of_its_step() {
+    // The winners differ at a near-tie; the actions then differ, and so does the learning.
+    let m = Move {
+        actions: (0, 1),
+        reference_values: vec![Some(0.25), Some(0.5)],
+        winner: Some((Some(1), Some(0), (0.5, 0.5), Some("close".into()))),
+        mismatch: Some(("learning differs".into(), None)),
+        ..agreeing()
+    };
+    let lock = play(vec![m], false);
+    let r = lock.record();
+    assert_eq!((r.winner_mismatches, r.near_ties), (1, 1));
+    assert_eq!(
+        (r.action_near_ties, r.learn_mismatches, r.learn_near_ties),
+        (1, 1, 1)
+    );
+    assert_eq!(r.unexplained, 0);
+    assert_eq!(r.node_resyncs, 1);
+    let d = r.first_divergence.as_ref().unwrap();
+    assert_eq!(d.kind, DivergenceKind::Winner);
+    // A winner mismatch compares no values.
+    assert_eq!(r.max_q_diff, 0.0);
+    assert_eq!(r.max_choice_diff, 0.0);
+}
+
+#[test]
+fn learning_mismatches_are_explained_by_the_replay_or_unexplained() {
+    let explained = Move {
+        mismatch: Some(("outcomes".into(), Some("a match on the vigilance".into()))),
+        ..agreeing()
+    };
+    let unexplained = Move {
+        mismatch: Some(("outcomes".into(), None)),
+        ..agreeing()
+    };
+    let lock = play(vec![explained, agreeing(), unexplained], false);
+    let r = lock.record();
+    assert_eq!(
+        (r.learn_mismatches, r.learn_near_ties, r.unexplained),
+        (2, 1, 1)
+    );
+    assert_eq!(r.node_resyncs, 1);
+    let d = r.first_unexplained.as_ref().unwrap();
+    assert_eq!((d.kind, d.step), (DivergenceKind::Learn, 3));
+    assert!(
+        d.detail.contains("nodes core 2, reference 2"),
+        "{}",
+        d.detail
+    );
+}
+
+#[test]
+fn node_counts_and_weights_beyond_tolerance_are_divergences() {
+    let counts = Move {
+        nodes: (3, 2),
+        weights: (1.0, 1.0),
+        ..agreeing()
+    };
+    let weights = Move {
+        weights: (2.0 * Q_TOLERANCE, 0.0),
+        ..agreeing()
+    };
+    let confidences = Move {
+        weights: (0.0, 2.0 * CONFIDENCE_TOLERANCE),
+        ..agreeing()
+    };
+    let lock = play(vec![counts, agreeing(), weights, confidences], false);
+    let r = lock.record();
+    assert_eq!(r.node_count_diff_max, 1);
+    assert_eq!(r.weight_mismatches, 2);
+    assert_eq!(r.unexplained, 3);
+    // Differences are measured only while the node counts agree.
+    assert_eq!(r.max_weight_diff, 2.0 * Q_TOLERANCE);
+    assert_eq!(r.max_confidence_diff, 2.0 * CONFIDENCE_TOLERANCE);
+    assert_eq!(
+        r.first_divergence.as_ref().unwrap().kind,
+        DivergenceKind::NodeCount
+    );
+}
+
+#[test]
+fn a_generator_that_drew_differently_is_resynchronized() {
+    let m = Move {
+        extra_draw: true,
+        ..agreeing()
+    };
+    let lock = play(vec![m, agreeing()], false);
+    assert_eq!(lock.record().rng_resyncs, 1);
+    assert_eq!(lock.record().unexplained, 0);
+}
+
+#[test]
+fn the_top_two_margin_is_the_gap_of_the_two_largest() {
+    assert_eq!(record::top_two_margin([0.5].into_iter()), None);
+    assert_eq!(record::top_two_margin([0.25, 0.75].into_iter()), Some(0.5));
+    assert_eq!(record::top_two_margin([0.75, 0.25].into_iter()), Some(0.5));
+    assert_eq!(
+        record::top_two_margin([0.5, 0.75, 0.625].into_iter()),
+        Some(0.125)
+    );
+    assert_eq!(
+        record::top_two_margin([0.75, 0.5, 0.75].into_iter()),
+        Some(0.0)
+    );
+    assert_eq!(
+        record::top_two_margin([0.125, 0.25, 0.375, 0.875].into_iter()),
+        Some(0.5)
+    );
+}
+
+#[test]
+fn an_exact_tie_of_equal_templates_is_no_near_tie() {
+    // Two nodes with the same state template: equal choice values on both sides, so the lower
+    // index always comes first.
+    let p = params([0.2, 0.2, 0.5]);
+    let mut same = network(p, &[([0.6, 0.0], 1.0), ([0.6, 0.0], 1.0)]);
+    let (x1, x2, x3) = ([0.6, 0.4], [1.0], [1.0, 1.0]);
+    let x = [&x1[..], &x2, &x3];
+    let predict =
+        |net: &RefNetwork, target| reach(net, x, STATE_ONLY, Search::Prediction, target, &TOL);
+    assert_eq!(predict(&same, SearchEnd::Predicted(Some(0))), Some(vec![]));
+    assert_eq!(predict(&same, SearchEnd::Predicted(Some(1))), None);
+    // Templates that differ only on a channel out of the competition (γ₂ = 0) tie exactly too.
+    same.nodes_mut()[1].action = vec![0.5];
+    assert_eq!(predict(&same, SearchEnd::Predicted(Some(1))), None);
+    // Different templates that happen to give the same value may round apart.
+    let mut other = same.clone();
+    other.nodes_mut()[1].state = vec![0.6, 0.0];
+    other.nodes_mut()[1].action = vec![1.0];
+    let wide = [1.0, 1.0, 0.0];
+    let both = |net: &RefNetwork, target| reach(net, x, wide, Search::Prediction, target, &TOL);
+    other.nodes_mut()[1].action = vec![0.9];
+    // T₀ = 0.6/0.7 + 1/1.1, T₁ = 0.6/0.7 + 0.9/1.0: 0.0091 apart, no near-tie.
+    assert_eq!(both(&other, SearchEnd::Predicted(Some(1))), None);
+}
+
+/// A network full at capacity 2 under the redundancy policy: two nodes with the same action
+/// and reward whose states overlap by `overlap`, and a pattern far from both.
+fn redundant(overlap_gap: f64) -> (RefNetwork, [f64; 2]) {
+    let mut p = params([0.9, 0.2, 0.5]);
+    p.capacity = 2;
+    p.on_capacity = RefOnCapacity::EvictRedundant;
+    let mut net = network(p, &[([1.0, 0.0], 0.5), ([1.0 - overlap_gap, 0.0], 0.5)]);
+    net.nodes_mut()[1].confidence = 0.6;
+    (net, [0.0, 1.0])
+}
+
+#[test]
+fn the_redundancy_policy_evicts_from_the_closest_compatible_pair() {
+    let (net, x1) = redundant(0.25);
+    let (x2, x3) = ([1.0], [0.5, 0.5]);
+    // The pair (0, 1) is the only candidate: the less confident node 0 goes.
+    assert_eq!(
+        learning(&net, x1, x2, x3, SearchEnd::Evicted(0)),
+        Some(vec![])
+    );
+    assert_eq!(learning(&net, x1, x2, x3, SearchEnd::Evicted(1)), None);
+    assert_eq!(learning(&net, x1, x2, x3, SearchEnd::Committed), None);
+    // Confidences within the tolerance: either node of the pair.
+    let mut close = net.clone();
+    close.nodes_mut()[1].confidence = 0.5 + 1e-6;
+    let flips = learning(&close, x1, x2, x3, SearchEnd::Evicted(1)).expect("a near-tie");
+    assert_eq!(flips.len(), 1, "{flips:?}");
+    // A pattern with the same action and a value not above a node's merges into it.
+    let (x1m, x3m) = ([1.0, 0.0], [0.5, 0.5]);
+    let mut merge = net.clone();
+    merge.nodes_mut()[0].state = vec![0.0, 1.0];
+    merge.nodes_mut()[1].state = vec![0.0, 0.5];
+    assert_eq!(learning(&merge, x1m, x2, x3m, SearchEnd::Merged(0)), None);
+    // An incompatible pair (reward overlap 0 < ρ₃) is no candidate: the pattern merges into its
+    // compatible node 0 (state overlap 0, but certain).
+    let mut apart = net.clone();
+    apart.nodes_mut()[1].reward = vec![0.0, 0.0];
+    assert_eq!(
+        learning(&apart, x1, x2, x3, SearchEnd::Merged(0)),
+        Some(vec![])
+    );
+    assert_eq!(learning(&apart, x1, x2, x3, SearchEnd::Evicted(0)), None);
+    // The pair's reward overlap 0.5 − 2e-7 against ρ₃ = 0.5 may pass: evicting from the pair
+    // (state overlap 0.75) is then reachable by that one decision; merging into node 0 without.
+    let mut knife = net;
+    knife.nodes_mut()[1].reward = vec![0.25, 0.25 - 2e-7];
+    assert_eq!(
+        learning(&knife, x1, x2, x3, SearchEnd::Merged(0)),
+        Some(vec![])
+    );
+    let flips = learning(&knife, x1, x2, x3, SearchEnd::Evicted(0)).expect("a near-tie");
+    assert_eq!(flips.len(), 1, "{flips:?}");
+    assert!(flips[0].contains("redundancy choice"), "{flips:?}");
+    assert_eq!(learning(&knife, x1, x2, x3, SearchEnd::Dropped), None);
 }
