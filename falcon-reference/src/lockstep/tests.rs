@@ -385,6 +385,9 @@ fn the_record_keeps_the_first_divergence_and_the_first_unexplained() {
     assert_eq!(r.action_agreement(), 0.75);
 }
 
+/// The winners of a scripted query: (core, reference, their choice values, the near-tie).
+type ScriptedWinner = (Option<usize>, Option<usize>, (f64, f64), Option<String>);
+
 /// What the scripted pair does on one move.
 #[derive(Debug, Clone, Default)]
 struct Move {
@@ -392,7 +395,7 @@ struct Move {
     core_values: Vec<Option<f64>>,
     reference_values: Vec<Option<f64>>,
     /// (core winner, reference winner, choice values, near-tie) of the state's query.
-    winner: Option<(Option<usize>, Option<usize>, (f64, f64), Option<String>)>,
+    winner: Option<ScriptedWinner>,
     /// The core draws one more number than the reference in `act`.
     extra_draw: bool,
     q_new_diff: Option<f64>,
