@@ -296,6 +296,12 @@ fn minefield_runs_compare_every_move() {
         assert_eq!(c.action_agreement, r.action_agreement());
         assert!(r.max_q_diff <= Q_TOLERANCE && r.max_weight_diff <= Q_TOLERANCE);
         assert!(r.max_choice_diff > 0.0, "{agent:?}: something is compared");
+        // The f32 rounding of the reward templates and of the confidences shows: the pairs
+        // measure them (about 3e-8 to 8e-8 and 7e-7 to 9e-7 here).
+        assert!(
+            r.max_weight_diff > 0.0 && r.max_confidence_diff > 0.0,
+            "{agent:?}"
+        );
         if agent == Agent::Td {
             // ε is compared at the start of every trial, Q_new at every step.
             assert!(r.max_q_new_diff > 0.0 && r.max_q_new_diff <= Q_TOLERANCE);
@@ -803,4 +809,94 @@ fn the_redundancy_policy_evicts_from_the_closest_compatible_pair() {
     assert_eq!(flips.len(), 1, "{flips:?}");
     assert!(flips[0].contains("redundancy choice"), "{flips:?}");
     assert_eq!(learning(&knife, x1, x2, x3, SearchEnd::Dropped), None);
+}
+
+#[test]
+fn margins_and_differences_at_their_tolerance_are_not_near_ties() {
+    // A Q margin of exactly the tolerance is not a near-tie of the greedy choice.
+    let at = Move {
+        actions: (0, 1),
+        reference_values: vec![Some(0.0), Some(Q_TOLERANCE)],
+        ..agreeing()
+    };
+    assert_eq!(play(vec![at], false).record().unexplained, 1);
+    // Differences of exactly the tolerance are still rounding.
+    let weights = Move {
+        weights: (Q_TOLERANCE, CONFIDENCE_TOLERANCE),
+        ..agreeing()
+    };
+    let lock = play(vec![weights], false);
+    assert_eq!(lock.record().weight_mismatches, 0);
+    assert_eq!(lock.record().max_weight_diff, Q_TOLERANCE);
+}
+
+#[test]
+fn the_pairs_measure_and_adopt_the_core_network() {
+    let config = Params::delayed_reward().check().unwrap();
+    let mut core = falcon_core::Falcon::<f32, 2, 1, 4>::new(&config);
+    let x = falcon_core::Pattern::<f32, 2, 1>::new(
+        &[0.5, 0.25],
+        &[1.0],
+        &[0.75, 0.25],
+        InputPolicy::Reject,
+    )
+    .unwrap();
+    core.learn(&x, &[1.0, 0.0, 0.0]);
+    let mut reference = RefNetwork::new([2, 1, 2], reference_params(config.params(), 4).unwrap());
+    *reference.nodes_mut() = widen_nodes(core.categories());
+    reference.nodes_mut()[0].reward[1] += 0.5;
+    reference.nodes_mut()[0].confidence -= 0.25;
+    assert_eq!(pair::node_counts(&core, &reference), (1, 1));
+    assert_eq!(pair::weight_diff(&core, &reference), (0.5, 0.25));
+    let shadow = pair::adopt(&core, &mut reference);
+    assert_eq!(pair::weight_diff(&core, &reference), (0.0, 0.0));
+    assert_eq!(shadow.nodes(), reference.nodes());
+}
+
+#[test]
+fn the_shadow_copies_the_node_that_learned_and_the_bookkeeping_of_the_others() {
+    let p = params([0.2, 0.2, 0.5]);
+    let mut shadow = network(p, &[([0.5, 0.0], 0.5), ([0.25, 0.0], 0.5)]);
+    let mut net = shadow.clone();
+    net.nodes_mut()[1].state = vec![0.125, 0.0];
+    net.nodes_mut()[1].confidence = 0.75;
+    net.nodes_mut()[0].confidence = 0.25;
+    net.nodes_mut()[0].last_used = 9;
+    let extra = net.nodes()[0].clone();
+    net.nodes_mut().push(extra);
+    pair::sync_shadow(&mut shadow, &net, Some(1));
+    assert_eq!(shadow.nodes(), net.nodes());
+    // Fewer nodes (a prune): the shadow drops the rest.
+    net.nodes_mut().truncate(1);
+    pair::sync_shadow(&mut shadow, &net, None);
+    assert_eq!(shadow.nodes(), net.nodes());
+}
+
+#[test]
+fn the_reactive_query_reads_the_valid_actions_only() {
+    let mut params = Params::immediate_reward();
+    params.reactive.random_ties = false;
+    let mut pair = ReactivePair::<2, 3, 8>::new(&params).unwrap();
+    let mut lock_rng = (
+        <rand_pcg::Pcg32 as rand_core::SeedableRng>::seed_from_u64(1),
+        <rand_pcg::Pcg32 as rand_core::SeedableRng>::seed_from_u64(1),
+    );
+    pair.begin_trial(0.5);
+    let q = pair.query(&[0.5, 0.5], 0b101, "");
+    assert_eq!(q.core_values, vec![Some(1.0), None, Some(1.0)]);
+    assert_eq!(q.reference_values, q.core_values);
+    assert_eq!(q.winners.len(), 1);
+    assert_eq!(q.winners[0].actions, vec![0, 2]);
+    // The reference follows the core's action when told to: it learns that action.
+    let (a, b) = pair.act(&[0.5, 0.5], 0b101, &mut lock_rng.0, &mut lock_rng.1);
+    assert_eq!(a, b);
+    let other = if a == 0 { 2 } else { 0 };
+    pair.follow(other);
+    let (report, learned) = pair.learn(1.0, Then::Success, &mut lock_rng.0, &mut lock_rng.1);
+    assert_eq!(report.action, a);
+    // The core learned `a`, the reference `other`: their nodes' action templates differ.
+    assert!(learned.mismatch.is_none(), "both committed a node");
+    let reference_action = &pair.reference().network().nodes()[0].action;
+    assert_eq!(reference_action[other], 1.0);
+    assert_eq!(reference_action[a], 0.0);
 }
