@@ -92,6 +92,7 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs, missing_debug_implementations)]
+#![cfg_attr(docsrs, feature(doc_cfg))]
 
 #[cfg(test)]
 extern crate std;
@@ -107,6 +108,7 @@ pub mod policy;
 pub mod r_falcon;
 pub mod scalar;
 #[cfg(feature = "snapshot")]
+#[cfg_attr(docsrs, doc(cfg(feature = "snapshot")))]
 pub mod snapshot;
 pub mod td;
 
@@ -121,5 +123,11 @@ pub use params::{
 pub use r_falcon::{Feedback, RFalcon, ReactiveReport};
 pub use scalar::Scalar;
 #[cfg(feature = "snapshot")]
+#[cfg_attr(docsrs, doc(cfg(feature = "snapshot")))]
 pub use snapshot::{Snapshot, SnapshotError, SnapshotInfo, SnapshotKind};
+
+/// The repository README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+struct ReadmeDoctests;
 pub use td::{Next, StepReport, TdFalcon, TdStats};

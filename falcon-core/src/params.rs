@@ -23,6 +23,7 @@ use crate::field::InputPolicy;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub enum TdRule {
     /// Q-FALCON: threshold Q-learning, Eqs. (9)-(11).
     QLearning,
@@ -50,6 +51,7 @@ impl TdRule {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub enum QReadout {
     /// Q = w^c3_1, the first component; the authors' lab code's rule and the default.
     #[default]
@@ -64,6 +66,7 @@ pub enum QReadout {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub enum SarsaMode {
     /// True on-policy SARSA: a' is chosen by the behaviour policy, kept, and executed at the next
     /// step (the default).
@@ -77,6 +80,7 @@ pub enum SarsaMode {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub enum Exploration {
     /// ε-greedy over the valid actions, ε decaying linearly per trial: ε ← max(ε − decay, min).
     EpsilonGreedy {
@@ -108,6 +112,7 @@ pub enum Exploration {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[non_exhaustive]
 pub enum CapacityPolicy {
     /// Evict the redundant: the less confident node of the closest compatible pair of
     /// committed nodes, or merge the pattern into its closest compatible node when that pair
@@ -132,6 +137,7 @@ pub enum CapacityPolicy {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct ConfidenceParams {
     /// c_0, the confidence of a newly committed node (0.5).
     pub initial: f32,
@@ -167,6 +173,7 @@ impl Default for ConfidenceParams {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct TdParams {
     /// The TD rule (BQ-FALCON by default).
     pub rule: TdRule,
@@ -194,6 +201,7 @@ pub struct TdParams {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct ReactiveParams {
     /// The contribution parameters of R-FALCON's choice: (1, 0, 0), the state channel only.
     pub contribution: [f32; 3],
@@ -224,6 +232,7 @@ impl Default for ReactiveParams {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default))]
+#[non_exhaustive]
 pub struct Params {
     /// α^ck, the choice parameters of Eq. (1), one per channel (0.1, 0.1, 0.1); each > 0.
     pub choice: [f32; 3],

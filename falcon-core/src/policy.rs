@@ -199,7 +199,7 @@ mod tests {
 
     #[test]
     fn greedy_probability_is_one_minus_epsilon_plus_share() {
-        // Spec §6.3: the greedy action has probability 1 − ε + ε/|V|.
+        // §6.3: the greedy action has probability 1 − ε + ε/|V|.
         let eg = Exploration::EpsilonGreedy {
             start: 0.4,
             decay: 0.0,

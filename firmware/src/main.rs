@@ -24,7 +24,7 @@ use core::mem::MaybeUninit;
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use cortex_m_semihosting::debug;
 use falcon_core::{ActionSet, Next, Params, TdFalcon};
-use minefield::{ACTIONS, Config as FieldConfig, Minefield, Observation, Outcome, STATE_DIM};
+use falcon_tasks::minefield::{ACTIONS, Config as FieldConfig, Minefield, Observation, Outcome, STATE_DIM};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 

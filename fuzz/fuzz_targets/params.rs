@@ -47,6 +47,8 @@ fn in_domain(p: &Params) -> bool {
             }
             Exploration::Greedy => true,
             Exploration::Softmax { temperature } => temperature.is_finite() && temperature > 0.0,
+            // A variant this target does not know the domain of.
+            _ => false,
         }
 }
 

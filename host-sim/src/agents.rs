@@ -1,5 +1,5 @@
-//! What the simulator can run: the agents, their number types, the capacity menu, and the spec
-//! of one learner.
+//! What the simulator can run: the agents, their number types, the capacity menu, and the
+//! specification (`AgentSpec`) of one learner.
 //!
 //! The FALCON agents of `falcon-core` have their number type and capacity in the type
 //! (`TdFalcon<f32, 18, 5, CAP>`), so the command line picks one of a menu of compiled pairs:
@@ -17,7 +17,7 @@ use fixed::types::I16F16;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum AgentKind {
-    /// R-FALCON, the reactive model (spec §5).
+    /// R-FALCON, the reactive model (§5).
     R,
     /// Q-FALCON: threshold Q-learning.
     Q,
@@ -27,7 +27,7 @@ pub enum AgentKind {
     S,
     /// BS-FALCON: bounded SARSA.
     Bs,
-    /// BP-Q: Q-learning with an 18-36-1 backpropagation network (spec §7.6; module `baselines`).
+    /// BP-Q: Q-learning with an 18-36-1 backpropagation network (§7.6; module `baselines`).
     Bpq,
     /// Direct NDP (Si et al.), action-dependent heuristic dynamic programming
     /// (module `baselines`).

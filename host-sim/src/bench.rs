@@ -19,7 +19,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use falcon_core::{ActionSet, Params, Scalar, TdFalcon};
-use minefield::{Config as FieldConfig, Minefield, Observation, Outcome, Step};
+use falcon_tasks::minefield::{Config as FieldConfig, Minefield, Observation, Outcome, Step};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 
@@ -240,7 +240,7 @@ fn env_ns(seed: u64) -> f64 {
 /// reference.
 pub fn measure(nodes: usize, steps: usize, seed: u64) -> Result<BenchResult, Error> {
     if nodes == 0 || nodes > MAX_NODES {
-        return Err(Error(format!("--nodes must be in 1..={MAX_NODES}")));
+        return Err(Error::usage(format!("--nodes must be in 1..={MAX_NODES}")));
     }
     let (agent, world) = grow::<f32>(nodes, seed);
     let steps = steps.max(BATCH);

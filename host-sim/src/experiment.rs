@@ -1,4 +1,4 @@
-//! The experiment protocol of the paper (spec §7.6): independent runs of online trials, block
+//! The experiment protocol of the paper (§7.6): independent runs of online trials, block
 //! statistics, means and spreads over runs.
 //!
 //! Each run has a fresh network and its own seeds, derived from the experiment seed and the run
@@ -15,7 +15,7 @@
 
 use std::time::Instant;
 
-use minefield::{Config as FieldConfig, Minefield, Outcome};
+use falcon_tasks::minefield::{Config as FieldConfig, Minefield, Outcome};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 use rayon::prelude::*;
@@ -227,7 +227,7 @@ pub fn run_all_keeping(
     (outcomes.into_iter().map(|(r, _)| r).collect(), snapshot)
 }
 
-/// Mean, minimum and maximum over runs.
+/// Mean, minimum and maximum over runs, and the 95% confidence interval of the mean.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Spread {
     /// Mean.
@@ -236,6 +236,10 @@ pub struct Spread {
     pub min: f64,
     /// Maximum.
     pub max: f64,
+    /// Half-width of the 95% confidence interval of the mean over the runs: t · s / √n, with s
+    /// the sample standard deviation and t the 97.5% quantile of Student's t with n − 1 degrees
+    /// of freedom (2.262 for 10 runs). `None` with fewer than two runs.
+    pub ci95: Option<f64>,
 }
 
 impl Spread {
@@ -245,11 +249,45 @@ impl Spread {
         if v.is_empty() {
             return None;
         }
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let ci95 = (v.len() >= 2).then(|| {
+            let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+            t_975(v.len() as u32 - 1) * (var / n).sqrt()
+        });
         Some(Self {
-            mean: v.iter().sum::<f64>() / v.len() as f64,
+            mean,
             min: v.iter().copied().fold(f64::INFINITY, f64::min),
             max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ci95,
         })
+    }
+
+    /// The 95% confidence interval of the mean, `(low, high)`, if there is one.
+    pub fn interval(&self) -> Option<(f64, f64)> {
+        self.ci95.map(|h| (self.mean - h, self.mean + h))
+    }
+}
+
+/// The 97.5% quantile of Student's t distribution with `df` ≥ 1 degrees of freedom: the factor
+/// of a two-sided 95% interval. Exact to the three decimals of the usual tables for df ≤ 30
+/// (table values); beyond, the Cornish-Fisher expansion around the normal quantile 1.959964,
+/// within 2e-4 of the exact value.
+pub fn t_975(df: u32) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    match df {
+        0 => f64::INFINITY,
+        1..=30 => TABLE[df as usize - 1],
+        _ => {
+            let z = 1.959_964f64;
+            let d = f64::from(df);
+            z + (z.powi(3) + z) / (4.0 * d)
+                + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * d * d)
+        }
     }
 }
 
@@ -342,6 +380,29 @@ pub fn mean_success(blocks: &[BlockSummary], first: u32, last: u32) -> Option<f6
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn intervals_use_students_t() {
+        // Tables: t(0.975; 9) = 2.262; beyond 30, t(0.975; 31) = 2.03951, 40 → 2.02108, ...
+        assert_eq!(t_975(9), 2.262);
+        assert_eq!(t_975(1), 12.706);
+        assert_eq!(t_975(30), 2.042);
+        for (df, t) in [(31, 2.03951), (40, 2.02108), (60, 2.00030), (120, 1.97993)] {
+            assert!((t_975(df) - t).abs() < 2e-4, "df {df}: {}", t_975(df));
+        }
+        assert!(t_975(0).is_infinite());
+        // Two runs at 0.9 and 1.0: s = 0.0707, s / √2 = 0.05, times 12.706.
+        let two = Spread::of([0.9, 1.0]).unwrap();
+        assert!((two.ci95.unwrap() - 0.6353).abs() < 1e-4, "{two:?}");
+        let (lo, hi) = two.interval().unwrap();
+        assert!((lo - (0.95 - 0.6353)).abs() < 1e-4 && (hi - (0.95 + 0.6353)).abs() < 1e-4);
+        // Ten runs, 0.80 .. 0.98 by 0.02: s = 0.060553, s / √10 = 0.019149, × 2.262 = 0.043315.
+        let ten = Spread::of((0..10).map(|i| 0.8 + 0.02 * f64::from(i))).unwrap();
+        assert!((ten.ci95.unwrap() - 0.043315).abs() < 1e-5, "{ten:?}");
+        // One run has no interval; equal runs an interval of width 0.
+        assert_eq!(Spread::of([0.5]).unwrap().ci95, None);
+        assert_eq!(Spread::of([0.5; 4]).unwrap().ci95, Some(0.0));
+    }
     use crate::agents::{AgentKind, CAPACITIES, ScalarKind};
 
     /// The FALCON agents save snapshots that load; the baselines have no format.

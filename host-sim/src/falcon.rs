@@ -12,7 +12,7 @@ use falcon_core::{
     ActionSet, Falcon, LearnOutcome, Next, Params, RFalcon, Scalar, SnapshotError, TdFalcon,
     TdStats,
 };
-use minefield::{ACTIONS, Observation, Outcome, STATE_DIM, Step};
+use falcon_tasks::minefield::{ACTIONS, Observation, Outcome, STATE_DIM, Step};
 use rand_pcg::Pcg32;
 
 use crate::agents::{AgentSpec, Instantiate, ScalarKind, instantiate};
@@ -62,7 +62,7 @@ pub trait FalconAgent: Learner {
     /// Starts a trial (R-FALCON's r_{t−1}); fails on a reward outside [0, 1].
     fn start_trial(&mut self, start_reward: f32) -> Result<(), falcon_core::Error>;
     /// The agent's greedy move: no exploration, no learning. R-FALCON's choice is its policy
-    /// (the best action of the winning node, spec §5), so for it this is its `act`.
+    /// (the best action of the winning node, §5), so for it this is its `act`.
     fn act_greedy(
         &mut self,
         observation: &Observation,
@@ -324,8 +324,8 @@ fn snapshot_bytes(
 #[cfg(test)]
 mod tests {
     use falcon_core::Config;
+    use falcon_tasks::minefield::{Config as FieldConfig, Minefield};
     use fixed::types::I16F16;
-    use minefield::{Config as FieldConfig, Minefield};
     use rand_core::SeedableRng;
 
     use super::*;

@@ -5,7 +5,7 @@
 //! (`crate::baselines`), implements [`Learner`]; the runner (`crate::experiment`) sees nothing
 //! else. This module is the bottom of the crate: it imports none of the crate's modules.
 
-use minefield::{Observation, Step};
+use falcon_tasks::minefield::{Observation, Step};
 use rand_pcg::Pcg32;
 
 /// Counters a learner reports at the end of a block.
@@ -51,7 +51,7 @@ pub trait Learner: Send {
 /// statistics.
 #[cfg(test)]
 pub(crate) mod testing {
-    use minefield::{Minefield, Observation, Step};
+    use falcon_tasks::minefield::{Minefield, Observation, Step};
     use rand_pcg::Pcg32;
 
     use super::Learner;

@@ -9,7 +9,7 @@
 //! - [`learner`]: the [`Learner`](learner::Learner) trait the runner drives, and its counters;
 //! - [`agents`]: the agent kinds, number types and agent spec, and the capacity menu
 //!   ([`agents::instantiate`]) that turns a runtime scalar and capacity into the generic types;
-//! - [`options`]: the reward setting and the spec's open options as the command line names
+//! - [`options`]: the reward setting and the open options (`docs/algorithm.md` §9) as the command line names
 //!   them, and the parameters they make;
 //! - [`plot`]: SVG and PNG line charts, in pure Rust;
 //! - [`falcon`]: the TD-FALCON and R-FALCON wrappers that `run` trains and `eval` and `inspect`

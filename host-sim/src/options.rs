@@ -1,6 +1,6 @@
 //! The experiment's setting and options as the command line names them, and the parameters they
 //! make: the reward setting with its parameter preset ([`Reward`]), and the options of the
-//! spec's open questions (§11, [`OptionArgs`]) applied on top of it.
+//! open questions of `docs/algorithm.md` §9 ([`OptionArgs`]) applied on top of it.
 //!
 //! These are shared by the command line (`crate::cli`) and the work below it (the `paper`
 //! report's tables are keyed by [`Reward`]; `compare` translates the same options), so they live
@@ -8,9 +8,9 @@
 
 use clap::{Args, ValueEnum};
 use falcon_core::{CapacityPolicy, Params, QReadout, SarsaMode};
-use minefield::RewardScheme;
+use falcon_tasks::minefield::RewardScheme;
 
-/// The reward scheme of the task (spec §7.5).
+/// The reward scheme of the task (§7.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Reward {
@@ -37,7 +37,7 @@ impl Reward {
         }
     }
 
-    /// The parameter preset of the setting (spec §2, §11 item 8).
+    /// The parameter preset of the setting (§2, §9).
     pub fn preset(self) -> Params {
         match self {
             Self::Immediate => Params::immediate_reward(),
@@ -46,7 +46,7 @@ impl Reward {
     }
 }
 
-/// How a reward template is read as Q (spec §11 item 1).
+/// How a reward template is read as Q (§9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Readout {
     /// The first component (default).
@@ -57,14 +57,14 @@ pub enum Readout {
     Centroid,
 }
 
-/// What a full network does with a new category (spec §8; `falcon_core::CapacityPolicy`).
+/// What a full network does with a new category (§8; `falcon_core::CapacityPolicy`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CapacityPolicyArg {
     /// Evict the redundant node of the closest compatible pair, or merge the pattern into its
     /// closest compatible node (default).
     Redundant,
-    /// Evict the node of lowest confidence (spec §8 item 3).
+    /// Evict the node of lowest confidence (§8 item 3).
     Confidence,
     /// Drop the pattern (the reference code).
     Refuse,
@@ -81,7 +81,7 @@ impl CapacityPolicyArg {
     }
 }
 
-/// Options of the spec's open ambiguities (§11), to measure them. The default is the presets'
+/// Options of the paper's open questions (`docs/algorithm.md` §9), to measure them. The default is the presets'
 /// choice for every one.
 #[derive(Debug, Clone, Default, Args)]
 pub struct OptionArgs {

@@ -1,7 +1,7 @@
 //! The work of the `paper` command: all five agents in both reward settings, the figures of the paper
 //! (Figs. 2-7: success rate, normalized step and committed nodes against trials), the per-step
 //! times (Tables IV-V), and a Markdown report that prints the paper's claims beside our numbers
-//! and the numbers spec §12 measured with an independent implementation.
+//! and the numbers an independent implementation (numpy, 5 seeds) measured.
 //!
 //! Unless `--no-baselines` is given, it also runs the baselines of [`crate::baselines`] (BP-Q,
 //! direct NDP, tabular Q-learning) for `--baseline-trials` trials (60 000 by default) and
@@ -81,7 +81,7 @@ impl Entry {
     }
 }
 
-/// Spec §12 (an independent numpy implementation of the spec, 5 seeds): success % at 801-1000,
+/// An independent numpy implementation of the same algorithm (5 seeds): success % at 801-1000,
 /// 1001-1200, 2801-3000 and nodes at 1000 / 3000, for the default configurations.
 const SPEC_12: [(AgentKind, Reward, [f64; 3], [f64; 2]); 8] = [
     (
@@ -157,7 +157,7 @@ pub fn write_report(
             baselines,
         );
     }
-    report::write_atomic(&out.join("report.md"), text.as_bytes())?;
+    report::write_file(&out.join("report.md"), text.as_bytes())?;
     Ok(text)
 }
 
@@ -259,7 +259,8 @@ fn results_table(s: &mut String, entries: &[Entry], reward: Reward) {
         let lb = e.blocks.last();
         let range = lb.map_or_else(String::new, |b| {
             format!(
-                " [{:.0}-{:.0}]",
+                "{} [{:.0}-{:.0}]",
+                ci_text(b),
                 100.0 * b.success_spread.min,
                 100.0 * b.success_spread.max
             )
@@ -285,13 +286,21 @@ fn results_table(s: &mut String, entries: &[Entry], reward: Reward) {
     let _ = writeln!(s);
 }
 
+/// ` ± h` for the 95% confidence interval of a block's success over the runs (percentage
+/// points), empty with one run.
+fn ci_text(b: &crate::experiment::BlockSummary) -> String {
+    b.success_spread
+        .ci95
+        .map_or_else(String::new, |h| format!(" ± {:.1}", 100.0 * h))
+}
+
 fn capitalized(word: &str) -> String {
     let mut c = word.chars();
     c.next()
         .map_or_else(String::new, |f| f.to_uppercase().chain(c).collect())
 }
 
-/// The paper's claims (spec §7.6), each checked against our numbers.
+/// The paper's claims (§7.6), each checked against our numbers.
 fn claims(s: &mut String, entries: &[Entry]) {
     let td = [AgentKind::Q, AgentKind::Bq, AgentKind::S, AgentKind::Bs];
     let _ = writeln!(s, "## The paper's claims beside ours\n");
@@ -309,7 +318,14 @@ fn claims(s: &mut String, entries: &[Entry]) {
             .collect();
         let ours = after_1000
             .iter()
-            .map(|(k, v)| format!("{} {}%", k.paper_name(), pct(*v)))
+            .map(|&(k, v)| {
+                let last = get(k, reward)
+                    .and_then(|e| e.blocks.last())
+                    .map_or_else(String::new, |b| {
+                        format!(" (last block {}%{})", pct(Some(b.success)), ci_text(b))
+                    });
+                format!("{} {}%{last}", k.paper_name(), pct(v))
+            })
             .collect::<Vec<_>>()
             .join(", ");
         let ok = after_1000.iter().all(|(_, v)| v.is_some_and(|v| v > 0.9));
@@ -391,13 +407,13 @@ fn claims(s: &mut String, entries: &[Entry]) {
     let _ = writeln!(s);
 }
 
-/// Our numbers beside spec §12's.
+/// Our numbers beside the independent implementation's.
 fn spec_comparison(s: &mut String, entries: &[Entry]) {
     let _ = writeln!(
         s,
-        "## Beside spec §12 (an independent implementation of the same spec, 5 seeds)\n\n\
-         | agent | setting | 801-1000 ours / §12 | 1001-1200 ours / §12 | 2801-3000 ours / §12 | \
-         nodes at 1000 ours / §12 | nodes at 3000 ours / §12 |\n|---|---|---|---|---|---|---|"
+        "## Beside an independent implementation (numpy, the same algorithm, 5 seeds)\n\n\
+         | agent | setting | 801-1000 ours / independent | 1001-1200 ours / independent | 2801-3000 ours / independent | \
+         nodes at 1000 ours / independent | nodes at 3000 ours / independent |\n|---|---|---|---|---|---|---|"
     );
     for (kind, reward, succ, nodes) in SPEC_12 {
         let Some(e) = find(entries, kind, reward) else {
@@ -584,7 +600,7 @@ fn speed_comparison(
 
 #[cfg(test)]
 mod tests {
-    use minefield::Config as FieldConfig;
+    use falcon_tasks::minefield::Config as FieldConfig;
 
     use super::*;
     use crate::agents::{AgentSpec, ScalarKind};

@@ -25,8 +25,8 @@ use std::path::Path;
 
 use falcon_core::snapshot::{self, SnapshotInfo, SnapshotKind};
 use falcon_core::{Exploration, Params, TdRule};
-use minefield::{ACTIONS, BEARINGS, Config as FieldConfig, Minefield, Outcome};
-use minefield::{SONARS, STATE_DIM};
+use falcon_tasks::minefield::{ACTIONS, BEARINGS, Config as FieldConfig, Minefield, Outcome};
+use falcon_tasks::minefield::{SONARS, STATE_DIM};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 
@@ -50,22 +50,22 @@ const EVAL_SALT: u64 = 0x5EED_E7A1_0000_0000;
 /// Writes snapshot `bytes` to `path` atomically, after checking that they load.
 pub fn save_file(path: &Path, bytes: &[u8]) -> Result<SnapshotInfo, Error> {
     let info = snapshot::inspect(bytes)
-        .map_err(|e| Error(format!("refusing to save a bad snapshot: {e}")))?;
+        .map_err(|e| Error::run(format!("refusing to save a bad snapshot: {e}")))?;
     report::write_atomic(path, bytes).map_err(|e| {
         let mut tmp = path.as_os_str().to_owned();
         tmp.push(".tmp");
         let _ = std::fs::remove_file(tmp);
-        Error(format!("cannot write {}: {e}", path.display()))
+        Error::run(format!("cannot write {}: {e}", path.display()))
     })?;
     Ok(info)
 }
 
 /// Reads a snapshot file (at most [`MAX_FILE_LEN`] bytes).
 pub fn read_file(path: &Path) -> Result<Vec<u8>, Error> {
-    let at = |e: std::io::Error| Error(format!("cannot read {}: {e}", path.display()));
+    let at = |e: std::io::Error| Error::run(format!("cannot read {}: {e}", path.display()));
     let len = std::fs::metadata(path).map_err(at)?.len();
     if len > MAX_FILE_LEN as u64 {
-        return Err(Error(format!(
+        return Err(Error::run(format!(
             "{}: {len} bytes is larger than any snapshot host-sim reads ({MAX_FILE_LEN})",
             path.display()
         )));
@@ -79,12 +79,12 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>, Error> {
 pub fn load_agent(bytes: &[u8]) -> Result<(SnapshotInfo, Box<dyn FalconAgent>), Error> {
     let info = snapshot::inspect(bytes)?;
     if info.kind == SnapshotKind::Network {
-        return Err(Error(
-            "the snapshot holds a bare network without a policy; eval needs an agent".into(),
+        return Err(Error::run(
+            "the snapshot holds a bare network without a policy; eval needs an agent",
         ));
     }
     if [info.state, info.action] != [STATE_DIM, ACTIONS] {
-        return Err(Error(format!(
+        return Err(Error::run(format!(
             "the snapshot's network has {} state values and {} actions; host-sim reads \
              minefield agents ({STATE_DIM} and {ACTIONS})",
             info.state, info.action
@@ -97,7 +97,7 @@ pub fn load_agent(bytes: &[u8]) -> Result<(SnapshotInfo, Box<dyn FalconAgent>), 
             .iter()
             .find(|&&c| c >= info.nodes)
             .ok_or_else(|| {
-                Error(format!(
+                Error::run(format!(
                     "the snapshot has {} nodes, more than host-sim's largest capacity",
                     info.nodes
                 ))
@@ -110,7 +110,7 @@ pub fn load_agent(bytes: &[u8]) -> Result<(SnapshotInfo, Box<dyn FalconAgent>), 
     };
     let agent = scalar
         .and_then(|scalar| falcon::load(scalar, capacity, info.kind, bytes))
-        .ok_or_else(|| Error(format!("capacity {capacity} is not compiled in")))??;
+        .ok_or_else(|| Error::run(format!("capacity {capacity} is not compiled in")))??;
     Ok((info, agent))
 }
 
@@ -121,7 +121,7 @@ pub fn with_large_stack<T: Send>(f: impl FnOnce() -> T + Send) -> Result<T, Erro
         let handle = std::thread::Builder::new()
             .stack_size(LOAD_STACK)
             .spawn_scoped(scope, f)
-            .map_err(|e| Error(format!("cannot start a thread: {e}")))?;
+            .map_err(|e| Error::run(format!("cannot start a thread: {e}")))?;
         match handle.join() {
             Ok(v) => Ok(v),
             Err(panic) => std::panic::resume_unwind(panic),
@@ -139,6 +139,7 @@ pub fn agent_name(info: &SnapshotInfo) -> &'static str {
             TdRule::BoundedQLearning => "BQ-FALCON",
             TdRule::Sarsa => "S-FALCON",
             TdRule::BoundedSarsa => "BS-FALCON",
+            _ => "TD-FALCON",
         },
     }
 }
@@ -216,8 +217,8 @@ pub fn with_agent_file<T: Send>(
 ) -> Result<T, Error> {
     let bytes = read_file(path)?;
     with_large_stack(|| {
-        let (info, mut agent) =
-            load_agent(&bytes).map_err(|e| Error(format!("{}: {}", path.display(), e.0)))?;
+        let (info, mut agent) = load_agent(&bytes)
+            .map_err(|e| Error::run(format!("{}: {}", path.display(), e.message)))?;
         f(info, agent.as_mut())
     })?
 }
@@ -333,6 +334,7 @@ fn describe_params(p: &Params, kind: SnapshotKind) -> String {
                 Exploration::Softmax { temperature } => {
                     format!("softmax, temperature {temperature}")
                 }
+                other => format!("{other:?}"),
             };
             let _ = writeln!(out, "  exploration: {e}");
         }

@@ -53,16 +53,25 @@ pub fn table(blocks: &[BlockSummary]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:>11}  {:>20}  {:>8}  {:>8}  {:>9}  {:>20}",
-        "trials", "success [min-max]", "hit-mine", "timeout", "norm.step", "nodes [min-max]"
+        "{:>11}  {:>27}  {:>8}  {:>8}  {:>9}  {:>20}",
+        "trials",
+        "success ±95% CI [min-max]",
+        "hit-mine",
+        "timeout",
+        "norm.step",
+        "nodes [min-max]"
     );
     for b in blocks {
         let step = b
             .normalized_step
             .map_or_else(|| "-".to_string(), |s| format!("{s:.3}"));
+        let ci = b
+            .success_spread
+            .ci95
+            .map_or_else(|| "    -".to_string(), |h| format!("±{:>4.1}", 100.0 * h));
         let _ = writeln!(
             out,
-            "{:>5}-{:<5}  {:>6.1}% [{:>5.1}-{:>5.1}]  {:>7.1}%  {:>7.1}%  {:>9}  {:>7.1} [{:>4.0}-{:>4.0}]",
+            "{:>5}-{:<5}  {:>6.1}% {ci} [{:>5.1}-{:>5.1}]  {:>7.1}%  {:>7.1}%  {:>9}  {:>7.1} [{:>4.0}-{:>4.0}]",
             b.first_trial,
             b.last_trial,
             100.0 * b.success,
@@ -102,6 +111,9 @@ fn block_json(b: &BlockSummary) -> Value {
         "nodes": b.nodes,
         "success_min": b.success_spread.min,
         "success_max": b.success_spread.max,
+        "success_ci95": b.success_spread.ci95,
+        "success_ci95_low": b.success_spread.interval().map(|i| i.0),
+        "success_ci95_high": b.success_spread.interval().map(|i| i.1),
         "nodes_min": b.nodes_spread.min,
         "nodes_max": b.nodes_spread.max,
         "evictions": b.evictions,
@@ -120,10 +132,33 @@ pub fn to_json(config: Value, blocks: &[BlockSummary], timing: &Timing) -> Value
     })
 }
 
-/// The configuration object of the JSON document of `run`.
-pub fn config_json(exp: &Experiment, reward: Reward) -> Value {
-    let p = exp.agent.config.params();
+/// The version of the JSON documents' layout: raised when a key changes meaning or goes away.
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// The command line of this process, as it was given.
+pub fn command_line() -> Vec<String> {
+    std::env::args().collect()
+}
+
+/// The minefield's configuration as JSON.
+pub fn field_json(field: &falcon_tasks::minefield::Config) -> Value {
     json!({
+        "size": field.size,
+        "mines": field.mines,
+        "max_steps": field.max_steps,
+        "reward": format!("{:?}", field.reward).to_lowercase(),
+    })
+}
+
+/// The configuration object of the JSON document of `run`: the layout's version, the program's
+/// version and command line, the protocol, the field and every effective parameter of the agent
+/// (`params`, the core's `Params` by field name: two runs that differ in anything that changes a
+/// result never record the same configuration).
+pub fn config_json(exp: &Experiment, reward: Reward) -> Value {
+    json!({
+        "schema_version": SCHEMA_VERSION,
+        "version": env!("CARGO_PKG_VERSION"),
+        "command_line": command_line(),
         "agent": exp.agent.kind,
         "reward": reward,
         "trials": exp.trials,
@@ -131,25 +166,16 @@ pub fn config_json(exp: &Experiment, reward: Reward) -> Value {
         "seed": exp.seed,
         "block": exp.block,
         "capacity": exp.agent.capacity,
-        "size": exp.field.size,
-        "mines": exp.field.mines,
-        "max_steps": exp.field.max_steps,
         "scalar": exp.agent.scalar,
-        "discount": p.td.discount,
-        "td_learning_rate": p.td.learning_rate,
-        "readout": format!("{:?}", p.td.readout),
-        "success_value": p.td.success_value,
-        "vigilance": p.vigilance,
-        "choice": p.choice,
-        "contribution": p.contribution,
-        "capacity_policy": format!("{:?}", p.on_capacity),
+        "field": field_json(&exp.field),
+        "params": exp.agent.config.params(),
     })
 }
 
 /// The blocks as CSV with a header line.
 pub fn to_csv(blocks: &[BlockSummary]) -> String {
     let mut out = String::from(
-        "first_trial,last_trial,success,success_min,success_max,hit_mine,timeout,normalized_step,nodes,nodes_min,nodes_max,evictions,clamps\n",
+        "first_trial,last_trial,success,success_min,success_max,success_ci95,hit_mine,timeout,normalized_step,nodes,nodes_min,nodes_max,evictions,clamps\n",
     );
     for b in blocks {
         let step = b
@@ -157,12 +183,15 @@ pub fn to_csv(blocks: &[BlockSummary]) -> String {
             .map_or_else(String::new, |s| s.to_string());
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             b.first_trial,
             b.last_trial,
             b.success,
             b.success_spread.min,
             b.success_spread.max,
+            b.success_spread
+                .ci95
+                .map_or_else(String::new, |h| h.to_string()),
             b.hit_mine,
             b.timeout,
             step,
@@ -186,6 +215,92 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
     tmp.push(".tmp");
     std::fs::write(&tmp, contents)?;
     std::fs::rename(&tmp, path)
+}
+
+/// [`write_atomic`], failing with an error that names the file.
+pub fn write_file(path: &Path, contents: &[u8]) -> Result<(), Error> {
+    write_atomic(path, contents)
+        .map_err(|e| Error::run(format!("cannot write {}: {e}", path.display())))
+}
+
+/// Checks that `path` can be written, before a long run produces what goes there: its folder
+/// exists or can be made, and a file can be created in it (the probe, `path` with `.tmp`
+/// added, is removed again; an existing `path` is left as it is).
+pub fn check_writable(path: &Path) -> Result<(), Error> {
+    let fail = |e: io::Error| Error::run(format!("cannot write {}: {e}", path.display()));
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(fail)?;
+    }
+    if path.is_dir() {
+        return Err(Error::run(format!(
+            "cannot write {}: it is a folder",
+            path.display()
+        )));
+    }
+    let mut probe = path.as_os_str().to_owned();
+    probe.push(".tmp");
+    std::fs::write(&probe, b"").map_err(fail)?;
+    std::fs::remove_file(&probe).map_err(fail)
+}
+
+/// Where a document goes: a file, or standard output (`-` on the command line).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Output {
+    /// Standard output.
+    Stdout,
+    /// A file, written atomically ([`write_atomic`]).
+    File(PathBuf),
+}
+
+impl std::str::FromStr for Output {
+    type Err = std::convert::Infallible;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(if s == "-" {
+            Self::Stdout
+        } else {
+            Self::File(PathBuf::from(s))
+        })
+    }
+}
+
+impl Output {
+    /// Whether it is standard output.
+    pub fn is_stdout(&self) -> bool {
+        *self == Self::Stdout
+    }
+
+    /// Checks a file output before a long run ([`check_writable`]); standard output always works.
+    pub fn check(&self) -> Result<(), Error> {
+        match self {
+            Self::Stdout => Ok(()),
+            Self::File(path) => check_writable(path),
+        }
+    }
+
+    /// Writes `contents`.
+    pub fn write(&self, contents: &[u8]) -> Result<(), Error> {
+        match self {
+            Self::Stdout => {
+                use std::io::Write as _;
+                let mut out = io::stdout().lock();
+                out.write_all(contents)
+                    .and_then(|()| out.flush())
+                    .map_err(|e| Error::run(format!("cannot write to standard output: {e}")))
+            }
+            Self::File(path) => write_file(path, contents),
+        }
+    }
+}
+
+/// Where the readable report of a command goes: standard output, unless a document does
+/// (then standard error, so that the document can be piped).
+pub fn human(outputs: &[Option<&Output>]) -> Box<dyn io::Write> {
+    if outputs.iter().flatten().any(|o| o.is_stdout()) {
+        Box::new(io::stderr())
+    } else {
+        Box::new(io::stdout())
+    }
 }
 
 /// Which quantity a learning-curve chart shows.
@@ -224,12 +339,20 @@ impl Curve {
     fn point(self, b: &BlockSummary) -> Option<Point> {
         let x = f64::from(b.last_trial);
         match self {
-            Self::Success => Some(Point::with_spread(
-                x,
-                100.0 * b.success,
-                100.0 * b.success_spread.min,
-                100.0 * b.success_spread.max,
-            )),
+            // The band of the success curve is the 95% confidence interval of the mean over
+            // the runs (the range of the runs when there is one run only).
+            Self::Success => {
+                let (lo, hi) = b
+                    .success_spread
+                    .interval()
+                    .unwrap_or((b.success_spread.min, b.success_spread.max));
+                Some(Point::with_spread(
+                    x,
+                    100.0 * b.success,
+                    (100.0 * lo).max(0.0),
+                    (100.0 * hi).min(100.0),
+                ))
+            }
             Self::NormalizedStep => b
                 .normalized_step_spread
                 .map(|s| Point::with_spread(x, s.mean, s.min, s.max)),
@@ -297,7 +420,7 @@ fn sibling(path: &Path, suffix: &str) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use falcon_core::Params;
-    use minefield::{Config as FieldConfig, RewardScheme};
+    use falcon_tasks::minefield::{Config as FieldConfig, RewardScheme};
 
     use super::*;
     use crate::agents::{AgentKind, AgentSpec, ScalarKind};
@@ -328,6 +451,8 @@ mod tests {
     fn the_config_object_names_the_experiment() {
         let c = config_json(&tiny(), Reward::Immediate);
         for (key, value) in [
+            ("schema_version", json!(SCHEMA_VERSION)),
+            ("version", json!(env!("CARGO_PKG_VERSION"))),
             ("agent", json!("q")),
             ("reward", json!("immediate")),
             ("trials", json!(20)),
@@ -335,16 +460,22 @@ mod tests {
             ("seed", json!(7)),
             ("block", json!(10)),
             ("capacity", json!(64)),
-            ("size", json!(16)),
-            ("mines", json!(10)),
-            ("max_steps", json!(30)),
             ("scalar", json!("fixed")),
-            ("readout", json!("FirstComponent")),
-            ("capacity_policy", json!("EvictRedundant")),
         ] {
             assert_eq!(c[key], value, "{key}");
         }
-        assert!((c["discount"].as_f64().unwrap() - 0.3).abs() < 1e-7);
+        assert_eq!(
+            c["field"],
+            json!({"size": 16, "mines": 10, "max_steps": 30, "reward": "immediate"})
+        );
+        assert!(c["command_line"].as_array().is_some_and(|a| !a.is_empty()));
+        // Every parameter, by the names of `Params`.
+        let p = &c["params"];
+        assert_eq!(p["td"]["readout"], json!("FirstComponent"));
+        assert_eq!(p["on_capacity"], json!("EvictRedundant"));
+        assert!((p["td"]["discount"].as_f64().unwrap() - 0.3).abs() < 1e-7);
+        let back: falcon_core::Params = serde_json::from_value(p.clone()).unwrap();
+        assert_eq!(&back, tiny().agent.config.params());
     }
 
     /// The three curves: success at the path, the others beside it, each the chart of its curve.

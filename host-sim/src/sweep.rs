@@ -11,7 +11,7 @@
 //!
 //! ```text
 //! host-sim capacity-sweep                                 # BQ, delayed reward, 3000 x 10
-//! host-sim capacity-sweep --capacity-policy confidence    # the spec's eviction
+//! host-sim capacity-sweep --capacity-policy confidence    # the original lowest-confidence eviction
 //! host-sim capacity-sweep --agent q --capacities 64,128 --scalars f32
 //! ```
 //!

@@ -6,10 +6,10 @@ use std::path::PathBuf;
 
 use falcon_core::SnapshotError;
 use falcon_core::snapshot;
+use falcon_tasks::minefield::{Config as FieldConfig, RewardScheme};
 use host_sim::agents::{AgentKind, ScalarKind};
 use host_sim::cli::{self, FieldArgs, OptionArgs, ProtocolArgs, Reward};
 use host_sim::persist;
-use minefield::{Config as FieldConfig, RewardScheme};
 use proptest::prelude::*;
 
 fn protocol(scalar: ScalarKind, capacity: usize, trials: u32) -> ProtocolArgs {

@@ -34,13 +34,13 @@ impl Reward {
         }
     }
 
-    fn field(self) -> ::minefield::Config {
-        ::minefield::Config {
+    fn field(self) -> falcon_tasks::minefield::Config {
+        falcon_tasks::minefield::Config {
             reward: match self {
-                Self::Immediate => ::minefield::RewardScheme::Immediate,
-                Self::Delayed => ::minefield::RewardScheme::Delayed,
+                Self::Immediate => falcon_tasks::minefield::RewardScheme::Immediate,
+                Self::Delayed => falcon_tasks::minefield::RewardScheme::Delayed,
             },
-            ..::minefield::Config::PAPER
+            ..falcon_tasks::minefield::Config::PAPER
         }
     }
 }
@@ -139,7 +139,7 @@ fn the_presets_of_both_implementations_agree() {
     assert!(lockstep::reference_params(&p, 64).is_err());
 }
 
-/// Spec §3 sanity values, on both sides.
+/// §3 sanity values, on both sides.
 #[test]
 fn choice_values_of_spec_section_3() {
     let td_gamma = [0.5, 0.5, 0.0];
@@ -332,7 +332,7 @@ fn scripted_td_agents_agree_for_every_rule() {
     }
 }
 
-/// The TD query of every action of a state is the same as one prediction per action (spec §6.2),
+/// The TD query of every action of a state is the same as one prediction per action (§6.2),
 /// on both sides: the core's shared pass and the reference's per-action presentation.
 #[test]
 fn value_queries_match_single_predictions() {
@@ -473,7 +473,8 @@ fn minefield_near_ties_are_documented() {
 #[test]
 fn reference_networks_take_minefield_inputs() {
     let mut net = RefNetwork::new([18, 5, 2], RefParams::delayed());
-    let mut env = ::minefield::Minefield::new(::minefield::Config::PAPER, 4).unwrap();
+    let mut env =
+        falcon_tasks::minefield::Minefield::new(falcon_tasks::minefield::Config::PAPER, 4).unwrap();
     let mut obs = env.observation();
     for _ in 0..30 {
         let s = widen(&obs.state);
@@ -488,7 +489,7 @@ fn reference_networks_take_minefield_inputs() {
     assert!(!net.is_empty());
 }
 
-/// With the reference code's perfect-state-match overwrite (spec §4 step 5) both implementations
+/// With the reference code's perfect-state-match overwrite (§4 step 5) both implementations
 /// overwrite the node's templates and keep its confidence ("overwrites every weight of J").
 #[test]
 fn overwrite_keeps_the_confidence_in_both() {

@@ -25,13 +25,13 @@ fn lockstep<const C: usize>(
         }
         None => Agent::Reactive,
     };
-    let field = ::minefield::Config {
+    let field = falcon_tasks::minefield::Config {
         reward: if immediate {
-            ::minefield::RewardScheme::Immediate
+            falcon_tasks::minefield::RewardScheme::Immediate
         } else {
-            ::minefield::RewardScheme::Delayed
+            falcon_tasks::minefield::RewardScheme::Delayed
         },
-        ..::minefield::Config::PAPER
+        ..falcon_tasks::minefield::Config::PAPER
     };
     let spec = Spec {
         agent,
@@ -100,6 +100,7 @@ fn capacity_one_networks_agree_and_stay_within_it() {
             falcon_core::CapacityPolicy::RefuseToLearn => assert_eq!(evicted, 0),
             // One node has no pair: it merges what it can and otherwise evicts its only node.
             falcon_core::CapacityPolicy::EvictRedundant => assert!(evicted > 0),
+            other => unreachable!("a policy this test does not know: {other:?}"),
         }
     }
 }
@@ -227,7 +228,7 @@ fn all_zero_and_all_one_inputs() {
 /// that contains the input (w ≥ x, hence x ∧ w = x) the core computed a state match below 1:
 /// here 1.4 against |x| = 1.4000001. With the state vigilance at 1 (set, or raised to 1 by
 /// match tracking) the very pattern a node holds then failed to resonate with it, and a
-/// duplicate node was committed. The reference (and the spec) give m = 1 exactly; both sums
+/// duplicate node was committed. The reference (and `docs/algorithm.md`) give m = 1 exactly; both sums
 /// now share one order (`Scalar::lane_sum`).
 #[test]
 fn the_same_pattern_twice_resonates_at_vigilance_one() {

@@ -31,6 +31,7 @@ fn bad_values(channel: Channel, policy: InputPolicy) -> Vec<(f32, Option<InputEr
     let out = match policy {
         InputPolicy::Reject => Some(InputError::OutOfRange { channel, index: 1 }),
         InputPolicy::Clamp => None,
+        other => unreachable!("a policy this test does not know: {other:?}"),
     };
     vec![
         (f32::NAN, non_finite),

@@ -138,6 +138,7 @@ fn unit_sum<const K: usize>(x: &[I16F16; K], w: &[I16F16; K]) -> i32 {
     sum
 }
 
+#[cfg_attr(docsrs, doc(cfg(feature = "fixed")))]
 impl Scalar for I16F16 {
     const ZERO: Self = I16F16::ZERO;
     const ONE: Self = I16F16::ONE;

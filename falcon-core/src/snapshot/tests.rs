@@ -223,7 +223,7 @@ fn format_v1_byte_by_byte() {
 
 fn golden_params() -> Params {
     let mut p = Params::delayed_reward();
-    // The golden files were written when the spec's eviction was the default.
+    // The golden files were written when the original lowest-confidence eviction was the default.
     p.on_capacity = CapacityPolicy::EvictLowestConfidence;
     p.exploration = Exploration::EpsilonGreedy {
         start: 0.5,
@@ -244,7 +244,7 @@ fn golden_td_fixed() -> TdFalcon<fixed::types::I16F16, 4, 3, 8> {
 
 fn golden_r_f32() -> RFalcon<f32, 4, 3, 8> {
     let mut p = Params::immediate_reward();
-    // The golden files were written when the spec's eviction was the default.
+    // The golden files were written when the original lowest-confidence eviction was the default.
     p.on_capacity = CapacityPolicy::EvictLowestConfidence;
     let mut agent = RFalcon::<f32, 4, 3, 8>::new(&p.check().unwrap());
     let mut rng = Pcg32::seed_from_u64(7);

@@ -5,7 +5,7 @@
 //! the field executes the core's action.
 
 use falcon_core::Params;
-use minefield::{ACTIONS, Config, Minefield, Outcome, STATE_DIM, Step};
+use falcon_tasks::minefield::{ACTIONS, Config, Minefield, Outcome, STATE_DIM, Step};
 
 use super::{Error, Lockstep, Pair, ReactivePair, Record, TdPair, Then};
 

@@ -103,9 +103,9 @@ pub enum Error {
     /// The reference cannot mirror a parameter.
     Unsupported(Unsupported),
     /// The minefield refuses its configuration.
-    Field(::minefield::ConfigError),
+    Field(falcon_tasks::minefield::ConfigError),
     /// The minefield refused a move.
-    Step(::minefield::StepError),
+    Step(falcon_tasks::minefield::StepError),
 }
 
 impl core::fmt::Display for Error {

@@ -267,9 +267,9 @@ fn spec(agent: Agent, rule: TdRule, trials: u32) -> Spec {
     Spec {
         agent,
         params,
-        field: ::minefield::Config {
-            reward: ::minefield::RewardScheme::Immediate,
-            ..::minefield::Config::PAPER
+        field: falcon_tasks::minefield::Config {
+            reward: falcon_tasks::minefield::RewardScheme::Immediate,
+            ..falcon_tasks::minefield::Config::PAPER
         },
         trials,
         field_seed: 3,

@@ -57,6 +57,7 @@ pub fn reference_params(params: &Params, capacity: usize) -> Result<RefParams, U
             },
         ),
         Exploration::Greedy => return Err(Unsupported("greedy exploration")),
+        _ => return Err(Unsupported("an exploration it does not know")),
     };
     if params.input_policy == InputPolicy::Clamp {
         return Err(Unsupported("clamped inputs"));
@@ -74,6 +75,7 @@ pub fn reference_params(params: &Params, capacity: usize) -> Result<RefParams, U
             CapacityPolicy::EvictLowestConfidence => RefOnCapacity::EvictLowestConfidence,
             CapacityPolicy::RefuseToLearn => RefOnCapacity::RefuseToLearn,
             CapacityPolicy::EvictRedundant => RefOnCapacity::EvictRedundant,
+            _ => return Err(Unsupported("a capacity policy it does not know")),
         },
         confidence: RefConfidenceParams {
             initial: f64::from(c.initial),
@@ -89,6 +91,7 @@ pub fn reference_params(params: &Params, capacity: usize) -> Result<RefParams, U
             TdRule::BoundedQLearning => RefTdRule::BQ,
             TdRule::Sarsa => RefTdRule::S,
             TdRule::BoundedSarsa => RefTdRule::BS,
+            _ => return Err(Unsupported("a TD rule it does not know")),
         },
         td_alpha: f64::from(td.learning_rate),
         discount: f64::from(td.discount),
@@ -97,6 +100,7 @@ pub fn reference_params(params: &Params, capacity: usize) -> Result<RefParams, U
             QReadout::FirstComponent => RefQReadout::FirstComponent,
             QReadout::Ratio => RefQReadout::Ratio,
             QReadout::Centroid => RefQReadout::Centroid,
+            _ => return Err(Unsupported("a Q readout it does not know")),
         },
         terminal_success_value: f64::from(td.success_value),
         terminal_failure_value: f64::from(td.failure_value),
@@ -105,6 +109,7 @@ pub fn reference_params(params: &Params, capacity: usize) -> Result<RefParams, U
         sarsa_mode: match td.sarsa {
             SarsaMode::OnPolicy => RefSarsaMode::OnPolicy,
             SarsaMode::Independent => RefSarsaMode::Independent,
+            _ => return Err(Unsupported("a SARSA mode it does not know")),
         },
         q_max_over_all_actions: false,
         immediate_reward_as_q: td.immediate_reward_as_q,

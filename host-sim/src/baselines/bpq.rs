@@ -1,5 +1,5 @@
 //! BP-Q: Q-learning with a backpropagation network as the function approximator (TNN08 §VI-D,
-//! spec §7.6).
+//! §7.6).
 //!
 //! | item | value | source |
 //! |---|---|---|
@@ -30,7 +30,7 @@
 
 use falcon_core::policy::{EpsilonSchedule, select};
 use falcon_core::{Config, Exploration};
-use minefield::{ACTIONS, Observation, Step};
+use falcon_tasks::minefield::{ACTIONS, Observation, Step};
 use rand_pcg::Pcg32;
 
 use super::{Activation, Mlp, STATE_INPUTS, Successor, valid_values};
@@ -68,7 +68,7 @@ pub struct BpqParams {
 }
 
 impl BpqParams {
-    /// The ε schedule of BP-Q (spec §7.6): start 0.5, decay 0.00001 per trial, floor 0.005.
+    /// The ε schedule of BP-Q (§7.6): start 0.5, decay 0.00001 per trial, floor 0.005.
     pub const EXPLORATION: Exploration = Exploration::EpsilonGreedy {
         start: 0.5,
         decay: 0.00001,
@@ -273,7 +273,7 @@ mod tests {
     use super::*;
     use crate::baselines::state_inputs;
     use falcon_core::Params;
-    use minefield::{Config as FieldConfig, Minefield, RewardScheme};
+    use falcon_tasks::minefield::{Config as FieldConfig, Minefield, RewardScheme};
     use rand_core::SeedableRng;
 
     fn params() -> BpqParams {
@@ -357,7 +357,7 @@ mod tests {
                 reward: 0.0,
                 terminated: true,
                 truncated: false,
-                outcome: Some(minefield::Outcome::Mine),
+                outcome: Some(falcon_tasks::minefield::Outcome::Mine),
             };
             agent.learn(&step, &mut rng);
         }

@@ -1,5 +1,5 @@
 //! The paper's gradient-descent baselines and a table-lookup learner, on the same minefield and
-//! behind the same [`Learner`] trait as the FALCON agents (spec §7.6, TNN08 §VI-D/E, §VII-A).
+//! behind the same [`Learner`] trait as the FALCON agents (§7.6, TNN08 §VI-D/E, §VII-A).
 //!
 //! - [`bpq::BpQ`] (`--agent bpq`): Q-learning with an 18-36-1 backpropagation network;
 //! - [`ndp::DirectNdp`] (`--agent ndp`): direct neural dynamic programming (Si, Yang & Liu 2004),
@@ -11,9 +11,9 @@
 //! which are ours, and why. What they share:
 //!
 //! - **Discount.** The discount of the validated [`Config`] the runner passes in: the FALCON
-//!   presets' 0.9 with delayed reward and 0.5 with immediate reward (spec §2, §11 item 8;
+//!   presets' 0.9 with delayed reward and 0.5 with immediate reward (§2, §9;
 //!   the lab's BP-Q port uses the same two values), and whatever `--discount` sets.
-//! - **Terminal values.** The value after a terminal step is grounded as for TD-FALCON (spec §11
+//! - **Terminal values.** The value after a terminal step is grounded as for TD-FALCON (§9
 //!   item 3): `M = 1` after reaching the target, `0` after a mine (the config's `success_value`
 //!   and `failure_value`, so `--success-value` applies too). The paper says so for direct NDP
 //!   ("we assign 1 to J(t+1)... 0 when hitting a mine") and the lab's BP-Q port does the same in
@@ -43,7 +43,7 @@ pub mod tabular;
 
 use falcon_core::Config;
 use falcon_core::policy::uniform01;
-use minefield::{ACTIONS, BEARINGS, Observation, Outcome, SONARS, Step};
+use falcon_tasks::minefield::{ACTIONS, BEARINGS, Observation, Outcome, SONARS, Step};
 use rand_pcg::Pcg32;
 
 use crate::agents::{AgentKind, AgentSpec};
@@ -638,7 +638,9 @@ mod tests {
 
     #[test]
     fn state_inputs_drop_the_complements() {
-        let env = minefield::Minefield::new(minefield::Config::default(), 9).unwrap();
+        let env =
+            falcon_tasks::minefield::Minefield::new(falcon_tasks::minefield::Config::default(), 9)
+                .unwrap();
         let obs = env.observation();
         let x = state_inputs(&obs);
         for (xi, si) in x.iter().zip(&obs.state[..SONARS]) {

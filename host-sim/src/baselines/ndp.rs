@@ -54,7 +54,7 @@
 
 use falcon_core::policy::{EpsilonSchedule, select};
 use falcon_core::{Config, Exploration};
-use minefield::{ACTIONS, Observation, Step};
+use falcon_tasks::minefield::{ACTIONS, Observation, Step};
 use rand_pcg::Pcg32;
 
 use super::{
@@ -494,7 +494,7 @@ impl Learner for DirectNdp {
 mod tests {
     use super::*;
     use falcon_core::Params;
-    use minefield::{Config as FieldConfig, Minefield, Outcome};
+    use falcon_tasks::minefield::{Config as FieldConfig, Minefield, Outcome};
     use rand_core::SeedableRng;
 
     fn params() -> NdpParams {

@@ -14,7 +14,7 @@
 //! |---|---|---|
 //! | levels `L` | 3 | ours (see above) |
 //! | learning rate α | 0.1 | ours: the state is aliased (the same quantized state covers many layouts and distances), so its values are averages of noisy returns and want a small step; TD-FALCON's α 0.5 oscillates (`docs/experiments.md`) |
-//! | discount γ | the config's: 0.9 delayed, 0.5 immediate | spec §2 |
+//! | discount γ | the config's: 0.9 delayed, 0.5 immediate | §2 |
 //! | initial Q | the config's `initial_q`, 0.5 | Table II's Q of an uncommitted node |
 //! | update | `Q(s,a) += α·(r + γ·max_{a' valid} Q(s',a') − Q(s,a))`; `r + γ·M` after a terminal step | Watkins; M as for TD-FALCON |
 //! | policy | the config's: ε-greedy 0.5 → −0.0005 per trial → 0.005 | the FALCON agents' schedule |
@@ -27,7 +27,7 @@
 
 use falcon_core::policy::{EpsilonSchedule, select};
 use falcon_core::{Config, Exploration};
-use minefield::{ACTIONS, BEARINGS, Observation, SONARS, Step};
+use falcon_tasks::minefield::{ACTIONS, BEARINGS, Observation, SONARS, Step};
 use rand_pcg::Pcg32;
 
 use super::{Successor, valid_values};
@@ -223,7 +223,7 @@ impl Learner for TabularQ {
 mod tests {
     use super::*;
     use falcon_core::Params;
-    use minefield::{Config as FieldConfig, Minefield, Outcome};
+    use falcon_tasks::minefield::{Config as FieldConfig, Minefield, Outcome};
     use rand_core::SeedableRng;
 
     fn obs_with(sonar: [f32; 5], bearing: usize) -> Observation {

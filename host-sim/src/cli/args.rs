@@ -1,13 +1,13 @@
 //! The argument groups the subcommands share, and the experiment they describe.
 //!
 //! [`ProtocolArgs`] (the protocol, the number type and the capacity) and [`FieldArgs`] (the
-//! minefield) are defined here; the reward setting and the options of the spec's open
-//! questions are defined below the command line (`crate::options`), because the work modules use
+//! minefield) are defined here; the reward setting and the options of the open
+//! questions of `docs/algorithm.md` §9 are defined below the command line (`crate::options`), because the work modules use
 //! them too, and re-exported here with the others. [`experiment`] checks them all and builds the
 //! [`Experiment`] the runner executes.
 
 use clap::Args;
-use minefield::Config as FieldConfig;
+use falcon_tasks::minefield::Config as FieldConfig;
 
 pub use crate::options::{CapacityPolicyArg, OptionArgs, Readout, Reward};
 
@@ -44,7 +44,7 @@ pub struct ProtocolArgs {
     pub quiet: bool,
 }
 
-/// The minefield's geometry (spec §7), shared by the commands that play it.
+/// The minefield's geometry (§7), shared by the commands that play it.
 #[derive(Debug, Clone, Args)]
 pub struct FieldArgs {
     /// Side of the square field.
@@ -71,14 +71,19 @@ impl Default for FieldArgs {
 
 impl FieldArgs {
     /// The task with reward scheme `reward`, validated.
-    pub fn config(&self, reward: minefield::RewardScheme) -> Result<FieldConfig, Error> {
+    pub fn config(
+        &self,
+        reward: falcon_tasks::minefield::RewardScheme,
+    ) -> Result<FieldConfig, Error> {
         let field = FieldConfig {
             size: self.size,
             mines: self.mines,
             max_steps: self.max_steps,
             reward,
         };
-        field.validate()?;
+        field
+            .validate()
+            .map_err(|e| Error::usage(format!("field: {e}")))?;
         Ok(field)
     }
 }
@@ -92,16 +97,18 @@ pub fn experiment(
 ) -> Result<Experiment, Error> {
     let mut params = reward.preset();
     options.apply(&mut params);
-    let config = params.check()?;
+    let config = params
+        .check()
+        .map_err(|e| Error::usage(format!("parameters: {e}")))?;
     if !CAPACITIES.contains(&protocol.capacity) {
-        return Err(Error(format!(
+        return Err(Error::usage(format!(
             "capacity {} is not compiled in; choose one of {CAPACITIES:?}",
             protocol.capacity
         )));
     }
     let field = protocol.field.config(reward.scheme())?;
     if protocol.trials == 0 || protocol.runs == 0 || protocol.block == 0 {
-        return Err(Error("trials, runs and block must be at least 1".into()));
+        return Err(Error::usage("trials, runs and block must be at least 1"));
     }
     Ok(Experiment {
         agent: AgentSpec {
@@ -162,7 +169,7 @@ mod tests {
             size: 12,
             mines: 5,
             max_steps: 40,
-            reward: minefield::RewardScheme::Immediate,
+            reward: falcon_tasks::minefield::RewardScheme::Immediate,
         };
         assert_eq!(exp.field, field);
         assert_eq!((exp.trials, exp.runs, exp.seed, exp.block), (20, 2, 4, 10));
@@ -173,7 +180,7 @@ mod tests {
         let refused = |protocol: ProtocolArgs, options: OptionArgs| {
             experiment(AgentKind::Bq, Reward::Delayed, &protocol, &options)
                 .err()
-                .map(|e| e.0)
+                .map(|e| e.message)
         };
         let ok = OptionArgs::default();
         assert_eq!(refused(protocol(), ok.clone()), None);

@@ -1,10 +1,12 @@
 //! `bench`: the core's step against the reference and a roofline (`crate::bench`).
 
+use std::io::Write as _;
+
 use serde_json::json;
 
 use crate::bench::measure;
 use crate::error::Error;
-use crate::report::write_atomic;
+use crate::report::{self, Output};
 
 /// Options of `bench`.
 #[derive(Debug, Clone, clap::Args)]
@@ -18,35 +20,48 @@ pub struct BenchArgs {
     /// Seed of the growing run.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Write the results as JSON.
-    #[arg(long)]
-    pub json: Option<std::path::PathBuf>,
+    /// Write the results as JSON to this file (`-`: standard output).
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<Output>,
 }
 
 /// The `bench` command.
 pub fn bench(args: &BenchArgs) -> Result<(), Error> {
+    if let Some(o) = &args.json {
+        o.check()?;
+    }
     let r = measure(args.nodes, args.steps, args.seed)?;
     let speedup = r.reference_ns_per_step / r.core_ns_per_step;
     let ratio = r.core_ns_per_step / r.roofline_ns_per_step;
-    println!(
+    let mut out = report::human(&[args.json.as_ref()]);
+    writeln!(
+        out,
         "network of {} committed nodes (BQ-FALCON, f32, grown on the minefield)",
         r.nodes
-    );
-    println!("  core step        {:>10.0} ns", r.core_ns_per_step);
-    println!(
+    )?;
+    writeln!(out, "  core step        {:>10.0} ns", r.core_ns_per_step)?;
+    writeln!(
+        out,
         "  reference step   {:>10.0} ns   (core is {speedup:.1}x faster)",
         r.reference_ns_per_step
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "  roofline pass    {:>10.0} ns   (core step = {ratio:.2} roofline passes)",
         r.roofline_ns_per_step
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "  minefield step   {:>10.0} ns   (included in both step times)",
         r.env_ns_per_step
-    );
-    if let Some(path) = &args.json {
+    )?;
+    if let Some(o) = &args.json {
         let doc = json!({
+            "schema_version": report::SCHEMA_VERSION,
+            "version": env!("CARGO_PKG_VERSION"),
+            "command_line": report::command_line(),
+            "seed": args.seed,
+            "steps": args.steps,
             "nodes": r.nodes,
             "core_ns_per_step": r.core_ns_per_step,
             "reference_ns_per_step": r.reference_ns_per_step,
@@ -55,7 +70,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), Error> {
             "speedup_vs_reference": speedup,
             "ratio_to_roofline": ratio,
         });
-        write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+        o.write(format!("{}\n", serde_json::to_string_pretty(&doc)?).as_bytes())?;
     }
     Ok(())
 }

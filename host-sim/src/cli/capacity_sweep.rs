@@ -54,8 +54,10 @@ pub struct SweepArgs {
 /// The `capacity-sweep` command: runs the sweep, prints the table and writes both files.
 pub fn sweep(args: &SweepArgs) -> Result<(), Error> {
     if args.capacities.is_empty() || args.scalars.is_empty() {
-        return Err(Error("give at least one capacity and one scalar".into()));
+        return Err(Error::usage("give at least one capacity and one scalar"));
     }
+    crate::report::check_writable(&args.out)?;
+    crate::report::check_writable(&json_beside(&args.out))?;
     let mut rows = Vec::new();
     let mut policy = None;
     for &scalar in &args.scalars {
@@ -75,7 +77,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), Error> {
             let label = format!("{:?} capacity {capacity}", scalar);
             let (results, timing, _) = run_with_progress(&exp, args.quiet, &label, false);
             let row = SweepRow::of(scalar, capacity, &results, timing.us_per_step)
-                .ok_or_else(|| Error("an experiment produced no block".into()))?;
+                .ok_or_else(|| Error::run("an experiment produced no block"))?;
             rows.push(row);
         }
     }
@@ -90,7 +92,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), Error> {
     );
     let markdown = format!("# Capacity sweep\n\n{title}.\n\n{}", table(&rows));
     print!("{markdown}");
-    report::write_atomic(&args.out, markdown.as_bytes())?;
+    report::write_file(&args.out, markdown.as_bytes())?;
     let doc = json!({
         "config": {
             "agent": args.agent,
@@ -104,7 +106,7 @@ pub fn sweep(args: &SweepArgs) -> Result<(), Error> {
         "rows": rows,
     });
     let json_path = json_beside(&args.out);
-    report::write_atomic(&json_path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    report::write_file(&json_path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     println!("\nWrote {} and {}", args.out.display(), json_path.display());
     Ok(())
 }

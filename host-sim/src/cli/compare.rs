@@ -15,7 +15,7 @@
 //! reference's top-two choice margin and Q margin, and a description.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::io::Write as _;
 
 use falcon_core::Scalar;
 use falcon_reference::lockstep::minefield::{self, Agent, Comparison, Spec};
@@ -29,7 +29,7 @@ use crate::agents::{
 };
 use crate::error::Error;
 use crate::experiment::run_seeds;
-use crate::report;
+use crate::report::{self, Output};
 
 /// Arguments of `compare`.
 #[derive(Debug, Clone, clap::Args)]
@@ -49,9 +49,9 @@ pub struct CompareArgs {
     /// Maximum committed nodes, one of 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192.
     #[arg(long, default_value_t = DEFAULT_CAPACITY)]
     pub capacity: usize,
-    /// Write the comparison as JSON.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
+    /// Write the comparison as JSON to this file (`-`: standard output).
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<Output>,
     /// Never re-synchronize the reference's nodes after a near-tie in learning.
     #[arg(long)]
     pub strict: bool,
@@ -75,7 +75,7 @@ impl Instantiate for Lockstep<'_> {
 /// `compare`: runs the lockstep comparison, prints it and writes the JSON.
 pub fn compare(args: &CompareArgs) -> Result<(), Error> {
     if args.trials == 0 {
-        return Err(Error("trials must be at least 1".into()));
+        return Err(Error::usage("trials must be at least 1"));
     }
     let mut params = args.reward.preset();
     args.options.apply(&mut params);
@@ -86,19 +86,22 @@ pub fn compare(args: &CompareArgs) -> Result<(), Error> {
         }
         None if args.agent == AgentKind::R => Agent::Reactive,
         None => {
-            return Err(Error(format!(
+            return Err(Error::usage(format!(
                 "compare runs the FALCON agents only, not {}",
                 args.agent.paper_name()
             )));
         }
     };
+    if let Some(o) = &args.json {
+        o.check()?;
+    }
     let (field_seed, agent_seed) = run_seeds(args.seed, 0);
     let spec = Spec {
         agent,
         params,
-        field: ::minefield::Config {
+        field: falcon_tasks::minefield::Config {
             reward: args.reward.scheme(),
-            ..::minefield::Config::PAPER
+            ..falcon_tasks::minefield::Config::PAPER
         },
         trials: args.trials,
         field_seed,
@@ -107,33 +110,35 @@ pub fn compare(args: &CompareArgs) -> Result<(), Error> {
     };
     let result =
         instantiate(ScalarKind::F32, args.capacity, Lockstep(&spec)).ok_or_else(|| {
-            Error(format!(
+            Error::usage(format!(
                 "capacity {} is not compiled in; choose one of {CAPACITIES:?}",
                 args.capacity
             ))
         })??;
-    println!(
+    let mut out = report::human(&[args.json.as_ref()]);
+    writeln!(
+        out,
         "{}, {} reward, {} trials, seed {}, capacity {}: core (f32) against reference (f64)",
         args.agent.paper_name(),
         format!("{:?}", args.reward).to_lowercase(),
         args.trials,
         args.seed,
         args.capacity
-    );
-    print!("{}", summary_text(&result));
-    if let Some(path) = &args.json {
+    )?;
+    write!(out, "{}", summary_text(&result))?;
+    if let Some(o) = &args.json {
         let config = serde_json::json!({
+            "schema_version": report::SCHEMA_VERSION,
+            "version": env!("CARGO_PKG_VERSION"),
+            "command_line": report::command_line(),
             "agent": args.agent,
             "trials": args.trials,
             "seed": args.seed,
             "field_seed": field_seed,
             "agent_seed": agent_seed,
             "capacity": args.capacity,
-            "size": spec.field.size,
-            "mines": spec.field.mines,
-            "max_steps": spec.field.max_steps,
-            "reward": format!("{:?}", spec.field.reward).to_lowercase(),
-            "discount": params.td.discount,
+            "field": report::field_json(&spec.field),
+            "params": params,
             "strict": args.strict,
             "core_scalar": "f32",
             "reference_scalar": "f64",
@@ -146,7 +151,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), Error> {
         if let serde_json::Value::Object(map) = &mut doc {
             map.insert("config".into(), config);
         }
-        report::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+        o.write(format!("{}\n", serde_json::to_string_pretty(&doc)?).as_bytes())?;
     }
     Ok(())
 }

@@ -1,13 +1,15 @@
 //! `eval`: greedy trials of a saved agent (`crate::persist::evaluate`).
 
+use std::io::Write as _;
 use std::path::PathBuf;
 
-use minefield::RewardScheme;
+use falcon_tasks::minefield::RewardScheme;
 use serde_json::json;
 
 use super::args::FieldArgs;
 use crate::error::Error;
 use crate::persist::{self, agent_name};
+use crate::report::{self, Output};
 
 /// `eval`: greedy trials of a saved agent.
 #[derive(Debug, Clone, clap::Args)]
@@ -24,30 +26,39 @@ pub struct EvalArgs {
     /// The field.
     #[command(flatten)]
     pub field: FieldArgs,
-    /// Print the result as one JSON object (keys `success`, `hit_mine`, `timeout`, ...).
-    #[arg(long)]
-    pub json: bool,
+    /// Write the result as one JSON object (keys `success`, `hit_mine`, `timeout`, ...) to this
+    /// file (`-`: standard output).
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<Output>,
 }
 
 /// The `eval` command.
 pub fn eval(args: &EvalArgs) -> Result<(), Error> {
     if args.trials == 0 {
-        return Err(Error("trials must be at least 1".into()));
+        return Err(Error::usage("trials must be at least 1"));
     }
     let field = args.field.config(RewardScheme::Delayed)?;
+    if let Some(o) = &args.json {
+        o.check()?;
+    }
     let (info, result) = persist::with_agent_file(&args.load, |info, agent| {
         Ok((
             info,
             persist::evaluate(agent, field, args.trials, args.seed)?,
         ))
     })?;
-    if args.json {
+    if let Some(o) = &args.json {
         let doc = json!({
+            "schema_version": report::SCHEMA_VERSION,
+            "version": env!("CARGO_PKG_VERSION"),
+            "command_line": report::command_line(),
             "snapshot": args.load.display().to_string(),
             "agent": agent_name(&info),
             "scalar": info.scalar.name(),
             "capacity": info.capacity,
             "nodes": info.nodes,
+            "params": info.params,
+            "field": report::field_json(&field),
             "trials": result.trials,
             "seed": args.seed,
             "success": result.success,
@@ -55,27 +66,29 @@ pub fn eval(args: &EvalArgs) -> Result<(), Error> {
             "timeout": result.timeout,
             "normalized_step": result.normalized_step,
         });
-        println!("{}", serde_json::to_string_pretty(&doc)?);
-    } else {
-        println!(
-            "{} ({}, capacity {}, {} nodes) from {}: {} greedy trials, seed {}",
-            agent_name(&info),
-            info.scalar,
-            info.capacity,
-            info.nodes,
-            args.load.display(),
-            result.trials,
-            args.seed
-        );
-        let step = result
-            .normalized_step
-            .map_or_else(|| "-".to_string(), |s| format!("{s:.3}"));
-        println!(
-            "success {:.1}%, hit mine {:.1}%, timeout {:.1}%, normalized step {step}",
-            100.0 * result.success,
-            100.0 * result.hit_mine,
-            100.0 * result.timeout
-        );
+        o.write(format!("{}\n", serde_json::to_string_pretty(&doc)?).as_bytes())?;
     }
+    let mut out = report::human(&[args.json.as_ref()]);
+    writeln!(
+        out,
+        "{} ({}, capacity {}, {} nodes) from {}: {} greedy trials, seed {}",
+        agent_name(&info),
+        info.scalar,
+        info.capacity,
+        info.nodes,
+        args.load.display(),
+        result.trials,
+        args.seed
+    )?;
+    let step = result
+        .normalized_step
+        .map_or_else(|| "-".to_string(), |s| format!("{s:.3}"));
+    writeln!(
+        out,
+        "success {:.1}%, hit mine {:.1}%, timeout {:.1}%, normalized step {step}",
+        100.0 * result.success,
+        100.0 * result.hit_mine,
+        100.0 * result.timeout
+    )?;
     Ok(())
 }

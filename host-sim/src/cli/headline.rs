@@ -24,7 +24,9 @@ pub fn headline() -> Result<(), Error> {
             quiet: false,
         },
         options: OptionArgs::default(),
-        json: Some(PathBuf::from("out/headline.json")),
+        json: Some(crate::report::Output::File(PathBuf::from(
+            "out/headline.json",
+        ))),
         csv: None,
         plot: Some(PathBuf::from("out/headline-success.svg")),
         save: None,

@@ -8,7 +8,11 @@
 //! `crate::paper`, `crate::sweep`, `crate::bench`, and the lockstep engine of
 //! `falcon_reference`); nothing below imports this module.
 //!
-//! Every error prints one line on stderr (`error: <text>`, [`Error`]) and exits with status 2.
+//! Every error prints one line on stderr (`error: <text>`, [`crate::error::Error`]) and exits with status 2
+//! for a usage error (clap's own, and a value a command cannot take), 1 for a failure while
+//! running (a file that cannot be read or written, a bad snapshot). Every document option
+//! (`--json`, `--csv`) takes a path, or `-` for standard output (the readable report then goes
+//! to standard error); outputs are checked before a long run starts.
 
 pub mod args;
 pub mod bench;
@@ -26,8 +30,6 @@ use clap::{Parser, Subcommand};
 pub use args::{
     CapacityPolicyArg, FieldArgs, OptionArgs, ProtocolArgs, Readout, Reward, experiment,
 };
-
-use crate::error::Error;
 
 /// FALCON / TD-FALCON on the minefield navigation task of Tan, Lu & Xiao (2008).
 #[derive(Debug, Parser)]
@@ -74,9 +76,9 @@ pub fn main() -> i32 {
     };
     match result {
         Ok(()) => 0,
-        Err(Error(msg)) => {
-            eprintln!("error: {msg}");
-            2
+        Err(e) => {
+            eprintln!("error: {}", e.message);
+            e.exit_status()
         }
     }
 }

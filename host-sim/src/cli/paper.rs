@@ -38,6 +38,7 @@ const REWARDS: [Reward; 2] = [Reward::Immediate, Reward::Delayed];
 /// The `paper` command: runs everything and writes `report.md` and the figures into the output
 /// folder.
 pub fn paper(args: &PaperArgs) -> Result<(), Error> {
+    crate::report::check_writable(&args.out.join("report.md"))?;
     let mut entries = Vec::new();
     let mut protocol = None;
     for reward in REWARDS {

@@ -1,5 +1,6 @@
 //! `run`: one agent in one reward setting; the block table, and the files asked for.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use clap::Args;
@@ -8,6 +9,7 @@ use super::args::{OptionArgs, ProtocolArgs, Reward, experiment};
 use super::progress::run_with_progress;
 use crate::agents::AgentKind;
 use crate::error::Error;
+use crate::report::{Output, check_writable};
 use crate::{experiment, persist, report};
 
 /// `run`: one agent, one reward setting.
@@ -25,12 +27,12 @@ pub struct RunArgs {
     /// Spec options.
     #[command(flatten)]
     pub options: OptionArgs,
-    /// Write the results as JSON.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
-    /// Write the blocks as CSV.
-    #[arg(long)]
-    pub csv: Option<PathBuf>,
+    /// Write the results as JSON to this file (`-`: standard output).
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<Output>,
+    /// Write the blocks as CSV to this file (`-`: standard output).
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<Output>,
     /// Write the success curve (SVG or PNG by extension); the normalized-step and node curves go
     /// beside it with `-normalized-step` and `-nodes` added to the name.
     #[arg(long)]
@@ -44,16 +46,25 @@ pub struct RunArgs {
 pub fn run(args: &RunArgs) -> Result<(), Error> {
     let exp = experiment(args.agent, args.reward, &args.protocol, &args.options)?;
     if args.save.is_some() && !args.agent.is_falcon() {
-        return Err(Error(format!(
+        return Err(Error::usage(format!(
             "{} has no snapshot format; --save works with the FALCON agents",
             args.agent.paper_name()
         )));
+    }
+    // Every output is checked before the run, which may take minutes.
+    for o in [&args.json, &args.csv].into_iter().flatten() {
+        o.check()?;
+    }
+    for path in [&args.plot, &args.save].into_iter().flatten() {
+        check_writable(path)?;
     }
     let label = format!("{} {:?}", args.agent.paper_name(), args.reward);
     let (results, timing, snapshot) =
         run_with_progress(&exp, args.protocol.quiet, &label, args.save.is_some());
     let blocks = experiment::summarize(&results);
-    println!(
+    let mut out = report::human(&[args.json.as_ref(), args.csv.as_ref()]);
+    writeln!(
+        out,
         "{}, {} reward, {} trials x {} runs, seed {}, capacity {}",
         args.agent.paper_name(),
         args.reward.name(),
@@ -61,28 +72,29 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         exp.runs,
         exp.seed,
         exp.agent.capacity
-    );
-    print!("{}", report::table(&blocks));
-    println!("{}", report::throughput(&timing));
+    )?;
+    write!(out, "{}", report::table(&blocks))?;
+    writeln!(out, "{}", report::throughput(&timing))?;
     if let Some(path) = &args.save {
         let bytes = snapshot
             .transpose()?
             .flatten()
-            .ok_or_else(|| Error("the agent left no snapshot".into()))?;
+            .ok_or_else(|| Error::run("the agent left no snapshot"))?;
         let info = persist::save_file(path, &bytes)?;
-        println!(
+        writeln!(
+            out,
             "saved run 1 ({} nodes, {} bytes) to {}",
             info.nodes,
             info.len,
             path.display()
-        );
+        )?;
     }
-    if let Some(path) = &args.json {
+    if let Some(o) = &args.json {
         let doc = report::to_json(report::config_json(&exp, args.reward), &blocks, &timing);
-        report::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+        o.write(format!("{}\n", serde_json::to_string_pretty(&doc)?).as_bytes())?;
     }
-    if let Some(path) = &args.csv {
-        report::write_atomic(path, report::to_csv(&blocks).as_bytes())?;
+    if let Some(o) = &args.csv {
+        o.write(report::to_csv(&blocks).as_bytes())?;
     }
     if let Some(path) = &args.plot {
         report::write_curves(path, &label, &[(label.clone(), &blocks)])?;

@@ -5,18 +5,18 @@ use core::fmt;
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
 
-use crate::config::{Config, ConfigError, Layout, RewardScheme};
-use crate::geometry::{
+use super::config::{Config, ConfigError, Layout, RewardScheme};
+use super::geometry::{
     DIRECTIONS, absolute_bearing, chebyshev, relative_bearing, snap_heading, sonar_direction, turn,
     utility,
 };
-use crate::{ACTIONS, MAX_SIZE, SONARS, STATE_DIM};
+use super::{ACTIONS, MAX_SIZE, SONARS, STATE_DIM};
 
 /// The seed of the random stream of an environment built by [`Minefield::with_layout`]: its
 /// first `reset(None)` draws from `Pcg32::seed_from_u64(LAYOUT_SEED)`.
 pub const LAYOUT_SEED: u64 = 0;
 
-/// What the vehicle senses (spec §7.3), plus the set of valid actions (spec §7.4).
+/// What the vehicle senses (§7.3), plus the set of valid actions (§7.4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Observation {
     /// The state vector `(s_1..s_5, 1 − s_1..1 − s_5, e_{b_rel})`: five sonar readings in
@@ -56,7 +56,7 @@ impl Observation {
     }
 }
 
-/// How a trial ended (spec §7.5).
+/// How a trial ended (§7.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Outcome {
     /// The vehicle reached the target: success.
@@ -102,7 +102,7 @@ impl fmt::Display for StepError {
 
 impl core::error::Error for StepError {}
 
-/// The minefield navigation environment (spec §7). See the crate docs for the rules.
+/// The minefield navigation environment (§7). See the crate docs for the rules.
 ///
 /// All state is inline, 160 bytes (128 of them the 32 × 32 mine bitset), so it fits in a
 /// `static` or on a small stack.
@@ -126,7 +126,7 @@ impl Minefield {
     /// the first trial as [`Minefield::reset`]`(None)` does.
     ///
     /// ```
-    /// use minefield::{Config, Minefield};
+    /// use falcon_tasks::minefield::{Config, Minefield};
     /// let a = Minefield::new(Config::default(), 3).unwrap();
     /// let mut b = Minefield::new(Config::default(), 99).unwrap();
     /// b.reset(Some(3));
@@ -149,7 +149,7 @@ impl Minefield {
     /// `Pcg32::seed_from_u64(`[`LAYOUT_SEED`]`)`.
     ///
     /// ```
-    /// use minefield::{Config, Layout, Minefield};
+    /// use falcon_tasks::minefield::{Config, Layout, Minefield};
     /// let config = Config { mines: 1, ..Config::default() };
     /// let layout = Layout { vehicle: (3, 0), heading: 0, target: (3, 9), mines: &[(7, 7)] };
     /// let env = Minefield::with_layout(config, &layout).unwrap();
@@ -195,7 +195,7 @@ impl Minefield {
         Ok(env)
     }
 
-    /// Starts a new trial and returns its first observation (spec §7.1, §7.2).
+    /// Starts a new trial and returns its first observation (§7.1, §7.2).
     ///
     /// `Some(seed)` first reseeds the environment's `Pcg32` with `seed_from_u64(seed)`; `None`
     /// continues its stream. Then the vehicle, the target and the mines are placed at random as
@@ -234,8 +234,8 @@ impl Minefield {
         self.observation()
     }
 
-    /// Takes action `a` (spec §7.4): turns the heading to `(h + a − 2) mod 8`, moves one cell,
-    /// counts the move and classifies the outcome and reward (spec §7.5).
+    /// Takes action `a` (§7.4): turns the heading to `(h + a − 2) mod 8`, moves one cell,
+    /// counts the move and classifies the outcome and reward (§7.5).
     ///
     /// # Errors
     ///
@@ -280,7 +280,7 @@ impl Minefield {
         })
     }
 
-    /// The observation of the current position and heading (spec §7.3).
+    /// The observation of the current position and heading (§7.3).
     pub fn observation(&self) -> Observation {
         let mut state = [0.0; STATE_DIM];
         let sonar = self.sonar();
@@ -295,7 +295,7 @@ impl Minefield {
         }
     }
 
-    /// The five sonar readings `s = 1/k` for directions `h − 2 .. h + 2` (spec §7.3), where `k`
+    /// The five sonar readings `s = 1/k` for directions `h − 2 .. h + 2` (§7.3), where `k`
     /// is the number of steps to the first off-grid or mined cell along the ray.
     pub fn sonar(&self) -> [f32; SONARS] {
         let mut out = [0.0; SONARS];
@@ -324,7 +324,7 @@ impl Minefield {
             .fold(0, |mask, a| mask | (1 << a))
     }
 
-    /// The relative bearing `b_rel = (b_abs − h + 8) mod 8` of the target (spec §7.3); 0 when the
+    /// The relative bearing `b_rel = (b_abs − h + 8) mod 8` of the target (§7.3); 0 when the
     /// vehicle is on the target.
     pub fn relative_bearing(&self) -> u8 {
         match absolute_bearing(self.vehicle, self.target) {
@@ -333,7 +333,7 @@ impl Minefield {
         }
     }
 
-    /// The reward the current position earns under the scheme (spec §7.5): 1 on the target, 0 on
+    /// The reward the current position earns under the scheme (§7.5): 1 on the target, 0 on
     /// a mine, otherwise the utility `1/(1 + rd)` (immediate) or 0 (delayed).
     ///
     /// Right after a step it equals that step's reward. Right after a reset it is the value
@@ -352,7 +352,7 @@ impl Minefield {
     }
 
     /// The shortest distance `sd = Chebyshev(start, target)` of this trial, fixed at reset and
-    /// ignoring mines (spec §7.5). Always ≥ 1.
+    /// ignoring mines (§7.5). Always ≥ 1.
     pub fn shortest_distance(&self) -> u16 {
         self.shortest
     }
@@ -449,7 +449,7 @@ impl Minefield {
         (0..size).contains(&x) && (0..size).contains(&y) && !self.is_mine(x as u8, y as u8)
     }
 
-    /// Spec §6.6 step 1: with no valid action, turn by 4 (180°). One turn always suffices on a
+    /// §6.6 step 1: with no valid action, turn by 4 (180°). One turn always suffices on a
     /// grid of side ≥ 2.
     fn settle(&mut self) {
         if self.valid_mask() == 0 {
@@ -462,7 +462,7 @@ impl Minefield {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::BEARINGS;
+    use crate::minefield::BEARINGS;
     use std::string::ToString;
     use std::vec::Vec;
 
@@ -522,7 +522,7 @@ mod tests {
         )
     }
 
-    // ---- sensing (spec §7.3) ----
+    // ---- sensing (§7.3) ----
 
     #[test]
     fn spec_worked_sonar_example() {
@@ -594,7 +594,7 @@ mod tests {
 
     #[test]
     fn observations_sum_to_six_and_stay_in_unit_range() {
-        // |S| = 5 (sonar + complements) + 1 (one-hot bearing), spec §1.
+        // |S| = 5 (sonar + complements) + 1 (one-hot bearing), §1.
         let mut e = Minefield::new(Config::default(), 11).unwrap();
         let mut rng = Pcg32::seed_from_u64(5);
         for _ in 0..300 {
@@ -620,7 +620,7 @@ mod tests {
         }
     }
 
-    // ---- actions (spec §7.4) ----
+    // ---- actions (§7.4) ----
 
     #[test]
     fn actions_turn_then_move() {
@@ -719,7 +719,7 @@ mod tests {
         assert_eq!(e.heading(), 0);
     }
 
-    // ---- end of trial and rewards (spec §7.5) ----
+    // ---- end of trial and rewards (§7.5) ----
 
     #[test]
     fn immediate_rewards_are_utilities() {
@@ -857,7 +857,7 @@ mod tests {
         }
     }
 
-    // ---- placement (spec §7.1, §7.2) ----
+    // ---- placement (§7.1, §7.2) ----
 
     /// An independent re-statement of the documented placement algorithm, with the initial
     /// heading snapped by the §7.2 table.

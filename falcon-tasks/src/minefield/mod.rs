@@ -1,5 +1,5 @@
-//! The minefield navigation task of Tan, Lu & Xiao (IEEE TNN 19(2), 2008), as specified in
-//! section 7 of `spec/falcon.md`: `no_std`, allocation-free and panic-free.
+//! The minefield navigation task of Tan, Lu & Xiao (IEEE TNN 19(2), 2008), as `docs/algorithm.md`
+//! §7 describes it: `no_std`, allocation-free and panic-free.
 //!
 //! # The task
 //!
@@ -21,7 +21,7 @@
 //! [`Step`] with the next observation, the reward and the `terminated` / `truncated` flags.
 //!
 //! ```
-//! use minefield::{Config, Minefield};
+//! use falcon_tasks::minefield::{Config, Minefield};
 //!
 //! let mut env = Minefield::new(Config::default(), 7).unwrap();
 //! let mut obs = env.observation();
@@ -38,7 +38,7 @@
 //! let _first = env.reset(None); // the next trial continues the same random stream
 //! ```
 //!
-//! # Field (spec §7.1)
+//! # Field (§7.1)
 //!
 //! Cells are `(x, y)` with `0 ≤ x, y < size`; `y` grows downward, so "north" is `y − 1`. The side
 //! is limited to [`MAX_SIZE`] so that the mine map is a fixed 32 × 32 bitset.
@@ -58,7 +58,7 @@
 //! target walled in by mines is possible, as in the paper's simulator. Target and mines do not move
 //! during a trial.
 //!
-//! # Geometry (spec §7.2)
+//! # Geometry (§7.2)
 //!
 //! The heading `h ∈ 0..8` counts clockwise from north in 45° steps; its direction vectors are
 //! [`DIRECTIONS`] = N, NE, E, SE, S, SW, W, NW. The **absolute bearing** of the target is chosen by
@@ -66,7 +66,7 @@
 //! At the start of a trial the heading is the absolute bearing snapped to a compass axis: bearings
 //! 1 and 7 give 0 (north), 3 and 5 give 4 (south), and 0, 2, 4, 6 are kept ([`snap_heading`]).
 //!
-//! # State (spec §7.3)
+//! # State (§7.3)
 //!
 //! The 18-value state vector of an [`Observation`] is laid out as \[R\] does it:
 //!
@@ -78,11 +78,11 @@
 //!
 //! A sonar reading is `s = 1/k` for the smallest `k ≥ 1` such that the cell `k` steps away along
 //! the ray is off the grid or holds a mine; diagonal rays count diagonal steps. An adjacent mine, or
-//! standing on the edge facing out, gives `s = 1`; the target is not an obstacle. The spec's worked
+//! standing on the edge facing out, gives `s = 1`; the target is not an obstacle. The worked
 //! example (at `(3, 0)` facing north on an empty 16 × 16 field, `s = (1/4, 1, 1, 1, 1/13)`) follows
 //! from these rules and is a unit test.
 //!
-//! # Actions (spec §7.4)
+//! # Actions (§7.4)
 //!
 //! Action `a ∈ 0..5` ([`ACTIONS`]) is move left, diagonally left, straight, diagonally right,
 //! right: first `h ← (h + a − 2) mod 8`, then the vehicle advances one cell along `D[h]`. Sonar
@@ -90,7 +90,7 @@
 //! to is inside the grid ([`Observation::valid`], bit `a`); moving onto a mine is valid and ends
 //! the trial.
 //!
-//! **Empty valid set (spec §6.6 step 1, \[R\]).** Arriving in a corner while facing diagonally out
+//! **Empty valid set (§6.6 step 1, \[R\]).** Arriving in a corner while facing diagonally out
 //! (or being placed there by [`Minefield::with_layout`]) leaves no valid action. The environment
 //! then turns the vehicle by 4 (180°) before it produces the observation; this consumes no step.
 //! After one such turn the set is never empty (on a grid of side ≥ 2 a corner has three inside
@@ -98,7 +98,7 @@
 //! hands out has at least one valid action. A random reset never needs it, because the initial
 //! heading is a compass axis.
 //!
-//! # End of a trial and rewards (spec §7.5)
+//! # End of a trial and rewards (§7.5)
 //!
 //! After each move the outcome is checked in this order:
 //!
@@ -124,12 +124,12 @@
 //! [`Minefield::shortest_distance`] is `sd = Chebyshev(start, target)`, fixed at reset and
 //! ignoring mines; a successful trial's normalized step is `steps / sd`.
 //!
-//! # Decisions where the spec is silent
+//! # Decisions where the paper is silent
 //!
 //! - **Bearing on the target.** The sign table of §7.2 has no row for `(dx, dy) = (0, 0)`. The
 //!   vehicle only stands on the target after the final move, but the observation returned then
 //!   still needs a bearing: it is relative bearing 0 ("straight ahead"), so the bearing part stays
-//!   one-hot and `|S| = 6` (spec §1) holds for every observation. [`absolute_bearing`] itself
+//!   one-hot and `|S| = 6` (§1) holds for every observation. [`absolute_bearing`] itself
 //!   returns `None` there.
 //! - **The 180° turn applies to every observation**, including the one after a terminal or
 //!   truncated step (the truncated one is bootstrapped from by TD learners, so it must have valid
@@ -148,13 +148,8 @@
 //!
 //! # Source tags
 //!
-//! \[S\] the TNN08 paper text, \[R\] the NTU lab's reference simulator, as in `spec/falcon.md` §0.
-#![no_std]
-#![forbid(unsafe_code)]
-#![deny(missing_docs, missing_debug_implementations)]
-
-#[cfg(test)]
-extern crate std;
+//! \[S\] the TNN08 paper text, \[R\] the authors' lab simulator (the paper's experiments ran on
+//! it).
 
 mod config;
 mod field;
@@ -166,17 +161,17 @@ pub use geometry::{
     DIRECTIONS, absolute_bearing, chebyshev, relative_bearing, snap_heading, utility,
 };
 
-/// Number of sonar readings (left, front-left, front, front-right, right), spec §7.3.
+/// Number of sonar readings (left, front-left, front, front-right, right), §7.3.
 pub const SONARS: usize = 5;
 
-/// Number of relative-bearing values, one-hot coded in the state (spec §7.3).
+/// Number of relative-bearing values, one-hot coded in the state (§7.3).
 pub const BEARINGS: usize = 8;
 
 /// Length of the state vector: 5 sonar readings, their 5 complements and the 8-value one-hot
-/// relative bearing (spec §1, §7.3).
+/// relative bearing (§1, §7.3).
 pub const STATE_DIM: usize = 2 * SONARS + BEARINGS;
 
-/// Number of actions: left, diagonally left, straight, diagonally right, right (spec §7.4).
+/// Number of actions: left, diagonally left, straight, diagonally right, right (§7.4).
 pub const ACTIONS: usize = 5;
 
 /// Largest supported grid side. It bounds the mine map to a fixed 32 × 32 bitset.

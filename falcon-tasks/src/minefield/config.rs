@@ -2,9 +2,9 @@
 
 use core::fmt;
 
-use crate::MAX_SIZE;
+use super::MAX_SIZE;
 
-/// How rewards are given (spec §7.5).
+/// How rewards are given (§7.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum RewardScheme {
     /// Immediate evaluative feedback: 1 on the target, 0 on a mine, otherwise the utility
@@ -16,11 +16,11 @@ pub enum RewardScheme {
     Delayed,
 }
 
-/// Task parameters. Check them with [`Config::validate`]; [`crate::Minefield::new`] and
-/// [`crate::Minefield::with_layout`] do so.
+/// Task parameters. Check them with [`Config::validate`]; [`super::Minefield::new`] and
+/// [`super::Minefield::with_layout`] do so.
 ///
 /// [`Config::default`] is the paper's setting ([`Config::PAPER`]): a 16 × 16 field, 10 mines,
-/// 30 moves, delayed reward (spec §7.1, §7.5).
+/// 30 moves, delayed reward (§7.1, §7.5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Config {
     /// Side of the square grid, in cells: `2..=`[`MAX_SIZE`].
@@ -45,7 +45,7 @@ impl Config {
     /// Checks the parameters: `size ∈ 2..=MAX_SIZE`, `mines ≤ size² − 2`, `max_steps ≥ 1`.
     ///
     /// ```
-    /// use minefield::{Config, ConfigError};
+    /// use falcon_tasks::minefield::{Config, ConfigError};
     /// assert_eq!(Config::default().validate(), Ok(()));
     /// let crowded = Config { size: 4, mines: 15, ..Config::default() };
     /// assert_eq!(crowded.validate(), Err(ConfigError::TooManyMines));
@@ -75,7 +75,7 @@ impl Default for Config {
     }
 }
 
-/// A hand-made placement for [`crate::Minefield::with_layout`]: scripted episodes and tests.
+/// A hand-made placement for [`super::Minefield::with_layout`]: scripted episodes and tests.
 ///
 /// Cells are `(x, y)` with `y` growing downward; `heading` is `0..8`, clockwise from north.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

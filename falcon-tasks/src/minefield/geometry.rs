@@ -1,6 +1,6 @@
-//! Grid geometry of spec §7.2 and the distance/utility of §7.5: pure functions, no state.
+//! Grid geometry of §7.2 and the distance/utility of §7.5: pure functions, no state.
 
-/// Direction vectors `D[h]` for headings `h = 0..8`, clockwise from north (spec §7.2).
+/// Direction vectors `D[h]` for headings `h = 0..8`, clockwise from north (§7.2).
 ///
 /// `y` grows downward, so north is `(0, −1)`: N, NE, E, SE, S, SW, W, NW.
 pub const DIRECTIONS: [(i8, i8); 8] = [
@@ -14,7 +14,7 @@ pub const DIRECTIONS: [(i8, i8); 8] = [
     (-1, -1),
 ];
 
-/// The absolute bearing of `to` seen from `from` (spec §7.2), or `None` when they are the same cell.
+/// The absolute bearing of `to` seen from `from` (§7.2), or `None` when they are the same cell.
 ///
 /// Only the signs of `(dx, dy) = to − from` matter, not the angle:
 ///
@@ -30,8 +30,8 @@ pub const DIRECTIONS: [(i8, i8); 8] = [
 /// | (<0, <0) | 7 |
 ///
 /// ```
-/// assert_eq!(minefield::absolute_bearing((5, 5), (6, 0)), Some(1)); // nearly north, still NE
-/// assert_eq!(minefield::absolute_bearing((5, 5), (5, 5)), None);
+/// assert_eq!(falcon_tasks::minefield::absolute_bearing((5, 5), (6, 0)), Some(1)); // nearly north, still NE
+/// assert_eq!(falcon_tasks::minefield::absolute_bearing((5, 5), (5, 5)), None);
 /// ```
 pub const fn absolute_bearing(from: (u8, u8), to: (u8, u8)) -> Option<u8> {
     let dx = to.0 as i16 - from.0 as i16;
@@ -49,12 +49,12 @@ pub const fn absolute_bearing(from: (u8, u8), to: (u8, u8)) -> Option<u8> {
     }
 }
 
-/// The initial heading for an absolute bearing (spec §7.2): bearings 1 and 7 snap to 0 (north),
+/// The initial heading for an absolute bearing (§7.2): bearings 1 and 7 snap to 0 (north),
 /// 3 and 5 to 4 (south); 0, 2, 4 and 6 are kept. The bearing is taken modulo 8.
 ///
 /// ```
-/// assert_eq!(minefield::snap_heading(7), 0);
-/// assert_eq!(minefield::snap_heading(6), 6);
+/// assert_eq!(falcon_tasks::minefield::snap_heading(7), 0);
+/// assert_eq!(falcon_tasks::minefield::snap_heading(6), 6);
 /// ```
 pub const fn snap_heading(bearing: u8) -> u8 {
     match bearing % 8 {
@@ -64,22 +64,22 @@ pub const fn snap_heading(bearing: u8) -> u8 {
     }
 }
 
-/// The relative bearing `b_rel = (b_abs − h + 8) mod 8` (spec §7.3). Both arguments are taken
+/// The relative bearing `b_rel = (b_abs − h + 8) mod 8` (§7.3). Both arguments are taken
 /// modulo 8.
 ///
 /// ```
 /// // Heading east (2), target to the north (0): the target is on the left (6).
-/// assert_eq!(minefield::relative_bearing(0, 2), 6);
+/// assert_eq!(falcon_tasks::minefield::relative_bearing(0, 2), 6);
 /// ```
 pub const fn relative_bearing(absolute: u8, heading: u8) -> u8 {
     (absolute % 8 + 8 - heading % 8) % 8
 }
 
-/// Chebyshev distance `max(|dx|, |dy|)` between two cells (spec §7.5): the number of
+/// Chebyshev distance `max(|dx|, |dy|)` between two cells (§7.5): the number of
 /// 8-direction moves between them on an empty grid.
 ///
 /// ```
-/// assert_eq!(minefield::chebyshev((0, 0), (3, 7)), 7);
+/// assert_eq!(falcon_tasks::minefield::chebyshev((0, 0), (3, 7)), 7);
 /// ```
 pub const fn chebyshev(a: (u8, u8), b: (u8, u8)) -> u16 {
     let dx = a.0.abs_diff(b.0);
@@ -88,23 +88,23 @@ pub const fn chebyshev(a: (u8, u8), b: (u8, u8)) -> u16 {
 }
 
 /// The utility `1 / (1 + rd)` of a cell at Chebyshev distance `rd` from the target, Eq. (19)
-/// (spec §7.5, \[R\]'s default "EXP" reward type). It is 1 on the target.
+/// (§7.5, \[R\]'s default "EXP" reward type). It is 1 on the target.
 ///
 /// ```
-/// assert_eq!(minefield::utility(0), 1.0);
-/// assert_eq!(minefield::utility(3), 0.25);
+/// assert_eq!(falcon_tasks::minefield::utility(0), 1.0);
+/// assert_eq!(falcon_tasks::minefield::utility(3), 0.25);
 /// ```
 pub const fn utility(rd: u16) -> f32 {
     1.0 / (1.0 + rd as f32)
 }
 
-/// The heading after action `a`: `(h + a − 2) mod 8` (spec §7.4). `a` must be `< ACTIONS`.
+/// The heading after action `a`: `(h + a − 2) mod 8` (§7.4). `a` must be `< ACTIONS`.
 pub(crate) const fn turn(heading: u8, action: u8) -> u8 {
     (heading % 8 + action % 8 + 6) % 8
 }
 
 /// The direction of sonar `i` (0 = left .. 4 = right) for heading `h`: `(h + i − 2) mod 8`
-/// (spec §7.3). It is the same fan as the actions.
+/// (§7.3). It is the same fan as the actions.
 pub(crate) const fn sonar_direction(heading: u8, sonar: u8) -> u8 {
     turn(heading, sonar)
 }
@@ -115,7 +115,7 @@ mod tests {
 
     #[test]
     fn directions_are_clockwise_from_north_with_y_down() {
-        // N, NE, E, SE, S, SW, W, NW as listed in spec §7.2.
+        // N, NE, E, SE, S, SW, W, NW as listed in §7.2.
         assert_eq!(DIRECTIONS[0], (0, -1));
         assert_eq!(DIRECTIONS[2], (1, 0));
         assert_eq!(DIRECTIONS[4], (0, 1));
@@ -157,7 +157,7 @@ mod tests {
 
     #[test]
     fn initial_heading_snaps_diagonals_to_north_or_south() {
-        // b ∈ {1, 7} → 0; b ∈ {3, 5} → 4; otherwise h = b (spec §7.2).
+        // b ∈ {1, 7} → 0; b ∈ {3, 5} → 4; otherwise h = b (§7.2).
         let expected = [0, 0, 2, 4, 4, 4, 6, 0];
         for (b, h) in expected.into_iter().enumerate() {
             assert_eq!(snap_heading(b as u8), h, "bearing {b}");

@@ -1,0 +1,14 @@
+//! Tasks for FALCON agents: `no_std`, allocation-free and panic-free environments with a
+//! Gymnasium-shaped interface (reset with a seed; a step returns the observation, the reward and
+//! the `terminated` / `truncated` flags).
+//!
+//! - [`minefield`]: the minefield navigation task of Tan, Lu & Xiao (2008), the paper's
+//!   benchmark (`docs/algorithm.md` §7).
+#![no_std]
+#![forbid(unsafe_code)]
+#![deny(missing_docs, missing_debug_implementations)]
+
+#[cfg(test)]
+extern crate std;
+
+pub mod minefield;

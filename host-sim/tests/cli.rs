@@ -1,0 +1,210 @@
+//! The command line as a user meets it: documents to a file or to standard output, the
+//! configuration a run records, exit statuses (2 for usage errors, 1 for run-time failures) and
+//! one-line messages that name the file or value at fault.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// `host-sim` with `args`.
+fn host_sim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_host-sim"))
+        .args(args)
+        .output()
+        .expect("host-sim starts")
+}
+
+/// A fresh folder for this test's files.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("host-sim-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// A short run: 20 trials, 2 runs, blocks of 10.
+const SHORT: [&str; 9] = [
+    "run", "--trials", "20", "--runs", "2", "--block", "10", "--quiet", "--seed",
+];
+
+fn json_of(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+#[test]
+fn run_json_goes_to_stdout_with_a_dash_and_records_its_provenance() {
+    let out = host_sim(&[&SHORT[..], &["3", "--json", "-"]].concat());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is the JSON");
+    let config = &doc["config"];
+    assert_eq!(config["schema_version"], 2);
+    assert_eq!(config["version"], env!("CARGO_PKG_VERSION"));
+    assert!(
+        config["command_line"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|a| a == "--json")
+    );
+    assert_eq!(config["params"]["overwrite_on_perfect_state_match"], false);
+    let blocks = doc["blocks"].as_array().unwrap();
+    assert_eq!(blocks.len(), 2);
+    for b in blocks {
+        // Two runs: an interval of the mean success, around it.
+        let (lo, hi, mean) = (
+            b["success_ci95_low"].as_f64().unwrap(),
+            b["success_ci95_high"].as_f64().unwrap(),
+            b["success"].as_f64().unwrap(),
+        );
+        assert!(lo <= mean && mean <= hi, "{b}");
+        assert!((hi - lo - 2.0 * b["success_ci95"].as_f64().unwrap()).abs() < 1e-12);
+    }
+    // The readable table went to stderr, with the interval's column.
+    assert!(
+        text(&out.stderr).contains("±95% CI"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(!text(&out.stdout).contains("±95% CI"));
+}
+
+#[test]
+fn options_that_change_a_run_change_its_configuration() {
+    let dir = scratch("options");
+    let (plain, overwrite) = (dir.join("plain.json"), dir.join("overwrite.json"));
+    for (path, extra) in [(&plain, None), (&overwrite, Some("--overwrite"))] {
+        let mut args: Vec<&str> = [&SHORT[..], &["1", "--json", path.to_str().unwrap()]].concat();
+        args.extend(extra);
+        let out = host_sim(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        // Without a document on stdout, the table is printed there.
+        assert!(text(&out.stdout).contains("±95% CI"));
+    }
+    let (a, b) = (json_of(&plain), json_of(&overwrite));
+    assert_ne!(a["config"]["params"], b["config"]["params"]);
+    assert_eq!(
+        b["config"]["params"]["overwrite_on_perfect_state_match"],
+        true
+    );
+}
+
+#[test]
+fn eval_writes_its_json_to_a_file() {
+    let dir = scratch("eval");
+    let snap = dir.join("net.bin");
+    let out = host_sim(&[&SHORT[..], &["1", "--save", snap.to_str().unwrap()]].concat());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let json = dir.join("eval.json");
+    let args = [
+        "eval",
+        "--load",
+        snap.to_str().unwrap(),
+        "--trials",
+        "20",
+        "--json",
+        json.to_str().unwrap(),
+    ];
+    let out = host_sim(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let doc = json_of(&json);
+    assert_eq!(doc["trials"], 20);
+    assert_eq!(doc["agent"], "BQ-FALCON");
+    assert_eq!(doc["schema_version"], 2);
+    assert!(doc["params"]["td"].is_object());
+    assert!(text(&out.stdout).contains("greedy trials"));
+}
+
+#[test]
+fn a_missing_snapshot_is_a_runtime_error_that_names_it() {
+    let dir = scratch("missing");
+    let missing = dir.join("no-such.bin");
+    let out = host_sim(&["eval", "--load", missing.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains(missing.to_str().unwrap()),
+        "{err}"
+    );
+    let out = host_sim(&["inspect", missing.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains(missing.to_str().unwrap()));
+}
+
+#[test]
+fn an_unwritable_output_fails_before_the_run_and_names_the_path() {
+    let dir = scratch("unwritable");
+    // A path below a regular file cannot be made, whoever runs the test.
+    let blocker = dir.join("file");
+    std::fs::write(&blocker, b"x").unwrap();
+    let bad = blocker.join("out.json");
+    for option in ["--json", "--csv", "--save", "--plot"] {
+        let target = if option == "--plot" {
+            blocker.join("out.svg")
+        } else {
+            bad.clone()
+        };
+        let args = [
+            "run",
+            "--trials",
+            "100000",
+            "--quiet",
+            option,
+            target.to_str().unwrap(),
+        ];
+        let started = std::time::Instant::now();
+        let out = host_sim(&args);
+        assert_eq!(out.status.code(), Some(1), "{option}");
+        let err = text(&out.stderr);
+        assert!(err.contains(target.to_str().unwrap()), "{option}: {err}");
+        assert_eq!(err.lines().count(), 1, "{option}: {err}");
+        // 100,000 trials x 10 runs would take minutes: the check came first.
+        assert!(started.elapsed().as_secs() < 60, "{option}");
+    }
+}
+
+#[test]
+fn usage_errors_exit_with_status_two() {
+    for args in [
+        &["run", "--agent", "nope"][..],
+        &["run", "--capacity", "65"],
+        &["run", "--trials", "0"],
+        &["run", "--discount", "2"],
+        &["compare", "--agent", "bpq"],
+        &["eval"],
+        &["no-such-command"],
+    ] {
+        let out = host_sim(args);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            text(&out.stderr)
+        );
+        assert!(text(&out.stderr).contains("error"), "{args:?}");
+    }
+}
+
+#[test]
+fn compare_and_bench_write_json_to_stdout() {
+    let out = host_sim(&[
+        "compare",
+        "--trials",
+        "3",
+        "--capacity",
+        "64",
+        "--json",
+        "-",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["unexplained"], 0);
+    assert_eq!(doc["config"]["schema_version"], 2);
+    let out = host_sim(&["bench", "--nodes", "8", "--steps", "200", "--json", "-"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["nodes"], 8);
+}
