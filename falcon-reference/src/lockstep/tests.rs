@@ -900,3 +900,90 @@ fn the_reactive_query_reads_the_valid_actions_only() {
     assert_eq!(reference_action[other], 1.0);
     assert_eq!(reference_action[a], 0.0);
 }
+
+#[test]
+fn near_ties_on_two_channels_combine() {
+    // m₁ = 0.5 = ρ₁ (state) and m₂ = 0.5 = ρ₂ (an action template of 0.5 against the action
+    // 1): two knife edges in one candidate.
+    let mut net = network(params([0.5, 0.5, 0.5]), &[([0.5, 0.0], 1.0)]);
+    net.nodes_mut()[0].action = vec![0.5];
+    let (x1, x2, x3) = ([1.0, 0.0], [1.0], [0.5, 0.5]);
+    // Both pass: resonance, without a flip.
+    assert_eq!(
+        learning(&net, x1, x2, x3, SearchEnd::Resonated(0)),
+        Some(vec![])
+    );
+    // Either failing resets the node; the uncommitted node then takes the pattern: one flip
+    // suffices, on channel 1 (no match tracking) or on channel 2 (match tracking to 0.501).
+    let flips = learning(&net, x1, x2, x3, SearchEnd::Committed).expect("a near-tie");
+    assert_eq!(flips.len(), 1, "{flips:?}");
+    // Only channel 2 near its vigilance (m₁ = 1): the flip is on channel 2.
+    let mut second = net.clone();
+    second.nodes_mut()[0].state = vec![1.0, 0.0];
+    let flips = learning(&second, x1, x2, x3, SearchEnd::Committed).expect("a near-tie");
+    assert!(flips[0].contains("channel 2 fails"), "{flips:?}");
+}
+
+#[test]
+fn the_overwrite_option_takes_a_perfect_state_match_or_one_within_the_tolerance() {
+    let mut p = params([0.2, 0.9, 0.5]);
+    p.overwrite_on_perfect_state_match = true;
+    // The state matches perfectly, the action does not (0 < ρ₂): the node is overwritten.
+    let mut net = network(p, &[([1.0, 0.0], 1.0)]);
+    net.nodes_mut()[0].action = vec![0.0];
+    let (x1, x2, x3) = ([1.0, 0.0], [1.0], [0.5, 0.5]);
+    assert_eq!(
+        learning(&net, x1, x2, x3, SearchEnd::Overwritten(0)),
+        Some(vec![])
+    );
+    // A perfect match ends the search: nothing else is reachable.
+    assert_eq!(learning(&net, x1, x2, x3, SearchEnd::Committed), None);
+    // A state match one rounding below 1 may count as 1, or the search goes on to commit.
+    let mut near = net.clone();
+    near.nodes_mut()[0].state = vec![1.0 - 1e-7, 0.0];
+    let flips = learning(&near, x1, x2, x3, SearchEnd::Overwritten(0)).expect("a near-tie");
+    assert!(flips[0].contains("counts as 1"), "{flips:?}");
+    assert_eq!(
+        learning(&near, x1, x2, x3, SearchEnd::Committed),
+        Some(vec![])
+    );
+    // Well below 1: no overwrite.
+    let mut far = net;
+    far.nodes_mut()[0].state = vec![0.5, 0.0];
+    assert_eq!(learning(&far, x1, x2, x3, SearchEnd::Overwritten(0)), None);
+}
+
+#[test]
+fn without_vigilance_learning_resonates_with_the_first_candidate() {
+    let net = network(params([0.0; 3]), &[([0.25, 0.0], 1.0)]);
+    let (x1, x2, x3) = ([1.0, 0.0], [1.0], [0.5, 0.5]);
+    assert_eq!(
+        learning(&net, x1, x2, x3, SearchEnd::Resonated(0)),
+        Some(vec![])
+    );
+    assert_eq!(learning(&net, x1, x2, x3, SearchEnd::Committed), None);
+}
+
+#[test]
+fn the_td_reference_follows_the_cores_action() {
+    let mut p = Params::delayed_reward();
+    p.exploration = Exploration::EpsilonGreedy {
+        start: 0.0,
+        decay: 0.0,
+        min: 0.0,
+    };
+    let mut pair = TdPair::<2, 3, 8>::new(&p).unwrap();
+    let mut rngs = (
+        <rand_pcg::Pcg32 as rand_core::SeedableRng>::seed_from_u64(2),
+        <rand_pcg::Pcg32 as rand_core::SeedableRng>::seed_from_u64(2),
+    );
+    pair.begin_trial(0.0);
+    let (a, b) = pair.act(&[0.5, 0.5], 0b111, &mut rngs.0, &mut rngs.1);
+    assert_eq!(a, b);
+    let other = (a + 1) % 3;
+    pair.follow(other);
+    let (report, _) = pair.learn(1.0, Then::Success, &mut rngs.0, &mut rngs.1);
+    assert_eq!(report.action, a);
+    let reference_action = &pair.reference().network().nodes()[0].action;
+    assert_eq!((reference_action[other], reference_action[a]), (1.0, 0.0));
+}
