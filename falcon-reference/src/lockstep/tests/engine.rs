@@ -14,6 +14,11 @@ fn the_reference_mirrors_the_core_or_says_what_it_cannot() {
     let r = reference_params(&p, 64).unwrap();
     assert_eq!(r.capacity, 64);
     assert_eq!(r.vigilance, p.vigilance.map(f64::from));
+    p.td.readout = falcon_core::QReadout::Ratio;
+    assert_eq!(
+        reference_params(&p, 64).unwrap().readout,
+        crate::params::RefQReadout::Ratio
+    );
     p.exploration = Exploration::Greedy;
     assert_eq!(
         reference_params(&p, 64),

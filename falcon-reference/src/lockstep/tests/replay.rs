@@ -90,6 +90,14 @@ fn a_prediction_vigilance_passes_over_nodes_that_fail_it() {
     let predict = |target| reach(&net, x, STATE_ONLY, Search::Prediction, target, &TOL);
     assert_eq!(predict(SearchEnd::Predicted(Some(1))), Some(vec![]));
     assert_eq!(predict(SearchEnd::Predicted(Some(0))), None);
+    // The same with a vigilance on every channel.
+    let mut p = *net.params();
+    p.prediction_vigilance = [0.9, 0.1, 0.1];
+    let mut every = RefNetwork::new([2, 1, 2], p);
+    *every.nodes_mut() = net.nodes().to_vec();
+    let predict = |target| reach(&every, x, STATE_ONLY, Search::Prediction, target, &TOL);
+    assert_eq!(predict(SearchEnd::Predicted(Some(1))), Some(vec![]));
+    assert_eq!(predict(SearchEnd::Predicted(Some(0))), None);
 }
 
 #[test]
@@ -264,6 +272,13 @@ fn near_ties_on_two_channels_combine() {
     // suffices, on channel 1 (no match tracking) or on channel 2 (match tracking to 0.501).
     let flips = learning(&net, x1, x2, x3, SearchEnd::Committed).expect("a near-tie");
     assert_eq!(flips.len(), 1, "{flips:?}");
+    // Channel 1 on its vigilance and channel 2 one rounding below it: the node is reset, and
+    // resonance needs the second channel's decision turned.
+    let mut below = net.clone();
+    below.nodes_mut()[0].action = vec![0.5 - 1e-7];
+    let flips = learning(&below, x1, x2, x3, SearchEnd::Resonated(0)).expect("a near-tie");
+    assert_eq!(flips.len(), 1, "{flips:?}");
+    assert!(flips[0].contains("channel 2 passes"), "{flips:?}");
     // Only channel 2 near its vigilance (m₁ = 1): the flip is on channel 2.
     let mut second = net.clone();
     second.nodes_mut()[0].state = vec![1.0, 0.0];
