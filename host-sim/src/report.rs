@@ -229,6 +229,13 @@ pub fn write_file(path: &Path, contents: &[u8]) -> Result<(), Error> {
 pub fn check_writable(path: &Path) -> Result<(), Error> {
     let fail = |e: io::Error| Error::run(format!("cannot write {}: {e}", path.display()));
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
+            return Err(Error::run(format!(
+                "cannot write {}: {} is a file, not a folder",
+                path.display(),
+                file.display()
+            )));
+        }
         std::fs::create_dir_all(dir).map_err(fail)?;
     }
     if path.is_dir() {

@@ -160,6 +160,7 @@ fn an_unwritable_output_fails_before_the_run_and_names_the_path() {
         assert_eq!(out.status.code(), Some(1), "{option}");
         let err = text(&out.stderr);
         assert!(err.contains(target.to_str().unwrap()), "{option}: {err}");
+        assert!(err.contains("is a file, not a folder"), "{option}: {err}");
         assert_eq!(err.lines().count(), 1, "{option}: {err}");
         // 100,000 trials x 10 runs would take minutes: the check came first.
         assert!(started.elapsed().as_secs() < 60, "{option}");
