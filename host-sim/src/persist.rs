@@ -18,7 +18,7 @@
 //!
 //! Files are untrusted input: every failure (unreadable file, corrupted or truncated bytes, a
 //! snapshot of another shape) is an [`Error`] with one clear line, which the command line
-//! prints before exiting with status 2.
+//! prints before exiting with status 1 (a run-time failure).
 
 use std::fmt::Write as _;
 use std::path::Path;
