@@ -269,6 +269,19 @@ impl Spread {
     }
 }
 
+/// The 95% Wilson score interval `(low, high)` of a rate of `successes` in `n` ≥ 1 independent
+/// trials pooled together (a greedy evaluation's success, say): better than the normal
+/// approximation near 0 and 1 and for small `n`.
+pub fn wilson_95(successes: u32, n: u32) -> (f64, f64) {
+    let z = 1.959_964f64;
+    let n = f64::from(n.max(1));
+    let p = f64::from(successes) / n;
+    let z2 = z * z;
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = z * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt() / (1.0 + z2 / n);
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
 /// The 97.5% quantile of Student's t distribution with `df` ≥ 1 degrees of freedom: the factor
 /// of a two-sided 95% interval. Exact to the three decimals of the usual tables for df ≤ 30
 /// (table values); beyond, the Cornish-Fisher expansion around the normal quantile 1.959964,
@@ -399,6 +412,24 @@ mod tests {
         // Ten runs, 0.80 .. 0.98 by 0.02: s = 0.060553, s / √10 = 0.019149, × 2.262 = 0.043315.
         let ten = Spread::of((0..10).map(|i| 0.8 + 0.02 * f64::from(i))).unwrap();
         assert!((ten.ci95.unwrap() - 0.043315).abs() < 1e-5, "{ten:?}");
+        // Wilson: 45 of 50 gives (0.7864, 0.9565); 0 of 10 (0, 0.2775); 10 of 10 (0.7225, 1).
+        let near =
+            |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-4 && (a.1 - b.1).abs() < 1e-4;
+        assert!(
+            near(wilson_95(45, 50), (0.7864, 0.9565)),
+            "{:?}",
+            wilson_95(45, 50)
+        );
+        assert!(
+            near(wilson_95(0, 10), (0.0, 0.2775)),
+            "{:?}",
+            wilson_95(0, 10)
+        );
+        assert!(
+            near(wilson_95(10, 10), (0.7225, 1.0)),
+            "{:?}",
+            wilson_95(10, 10)
+        );
         // One run has no interval; equal runs an interval of width 0.
         assert_eq!(Spread::of([0.5]).unwrap().ci95, None);
         assert_eq!(Spread::of([0.5; 4]).unwrap().ci95, Some(0.0));

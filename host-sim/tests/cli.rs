@@ -114,6 +114,13 @@ fn eval_writes_its_json_to_a_file() {
     assert_eq!(doc["agent"], "BQ-FALCON");
     assert_eq!(doc["schema_version"], 2);
     assert!(doc["params"]["td"].is_object());
+    // The pooled rate's Wilson interval holds it.
+    let w = doc["success_wilson95"].as_array().unwrap();
+    let s = doc["success"].as_f64().unwrap();
+    assert!(
+        w[0].as_f64().unwrap() <= s && s <= w[1].as_f64().unwrap(),
+        "{doc}"
+    );
     assert!(text(&out.stdout).contains("greedy trials"));
 }
 

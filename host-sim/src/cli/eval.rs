@@ -62,6 +62,10 @@ pub fn eval(args: &EvalArgs) -> Result<(), Error> {
             "trials": result.trials,
             "seed": args.seed,
             "success": result.success,
+            "success_wilson95": crate::experiment::wilson_95(
+                (result.success * f64::from(result.trials)).round() as u32,
+                result.trials
+            ),
             "hit_mine": result.hit_mine,
             "timeout": result.timeout,
             "normalized_step": result.normalized_step,
@@ -83,10 +87,17 @@ pub fn eval(args: &EvalArgs) -> Result<(), Error> {
     let step = result
         .normalized_step
         .map_or_else(|| "-".to_string(), |s| format!("{s:.3}"));
+    let (lo, hi) = crate::experiment::wilson_95(
+        (result.success * f64::from(result.trials)).round() as u32,
+        result.trials,
+    );
     writeln!(
         out,
-        "success {:.1}%, hit mine {:.1}%, timeout {:.1}%, normalized step {step}",
+        "success {:.1}% (95% Wilson interval {:.1}-{:.1}), hit mine {:.1}%, timeout {:.1}%, \
+         normalized step {step}",
         100.0 * result.success,
+        100.0 * lo,
+        100.0 * hi,
         100.0 * result.hit_mine,
         100.0 * result.timeout
     )?;
