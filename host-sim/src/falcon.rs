@@ -10,7 +10,6 @@ use falcon_core::Snapshot;
 use falcon_core::snapshot::SnapshotKind;
 use falcon_core::{
     ActionSet, Falcon, LearnOutcome, Next, Params, RFalcon, Scalar, SnapshotError, TdFalcon,
-    TdStats,
 };
 use falcon_tasks::minefield::{ACTIONS, Observation, Outcome, STATE_DIM, Step};
 use rand_pcg::Pcg32;
@@ -41,21 +40,6 @@ pub fn next_of(step: &Step) -> Next<'_> {
     }
 }
 
-/// One committed category node, as `f32`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NodeView {
-    /// The state template (sonar readings, their complements, the one-hot bearing).
-    pub state: Vec<f32>,
-    /// The action template.
-    pub action: Vec<f32>,
-    /// The reward template (w1, w2): the node has learned Q values in [w1, 1 − w2].
-    pub reward: [f32; 2],
-    /// The confidence.
-    pub confidence: f32,
-    /// The step at which it last learned.
-    pub last_used: u32,
-}
-
 /// A FALCON agent of the minefield's shape, of any number type and capacity: a [`Learner`] for
 /// training, and what greedy play and a description need.
 pub trait FalconAgent: Learner {
@@ -68,12 +52,6 @@ pub trait FalconAgent: Learner {
         observation: &Observation,
         rng: &mut Pcg32,
     ) -> Result<usize, falcon_core::Error>;
-    /// The committed nodes.
-    fn nodes(&self) -> Vec<NodeView>;
-    /// The network's counters.
-    fn network_stats(&self) -> falcon_core::Stats;
-    /// A TD agent's counters and ε (`None` for R-FALCON).
-    fn td_state(&self) -> Option<(TdStats, f32)>;
 }
 
 /// A fresh agent of `spec`; `None` if its kind is a baseline or its capacity is not on the menu.
@@ -199,18 +177,6 @@ impl<S: Scalar + Send, const CAP: usize> FalconAgent for Td<S, CAP> {
         self.agent
             .act_greedy(&observation.state, valid(observation), rng)
     }
-
-    fn nodes(&self) -> Vec<NodeView> {
-        views(self.agent.network())
-    }
-
-    fn network_stats(&self) -> falcon_core::Stats {
-        self.agent.network().stats()
-    }
-
-    fn td_state(&self) -> Option<(TdStats, f32)> {
-        Some((self.agent.stats(), self.agent.epsilon()))
-    }
 }
 
 /// An R-FALCON agent and the number of patterns its capacity policy merged.
@@ -267,32 +233,6 @@ impl<S: Scalar + Send, const CAP: usize> FalconAgent for Reactive<S, CAP> {
     ) -> Result<usize, falcon_core::Error> {
         self.agent.act(&observation.state, valid(observation), rng)
     }
-
-    fn nodes(&self) -> Vec<NodeView> {
-        views(self.agent.network())
-    }
-
-    fn network_stats(&self) -> falcon_core::Stats {
-        self.agent.network().stats()
-    }
-
-    fn td_state(&self) -> Option<(TdStats, f32)> {
-        None
-    }
-}
-
-/// The committed nodes of `net`, as `f32`.
-fn views<S: Scalar, const CAP: usize>(net: &Falcon<S, STATE_DIM, ACTIONS, CAP>) -> Vec<NodeView> {
-    net.categories()
-        .iter()
-        .map(|n| NodeView {
-            state: n.state_template().iter().map(|v| v.to_f32()).collect(),
-            action: n.action_template().iter().map(|v| v.to_f32()).collect(),
-            reward: n.reward_template().map(S::to_f32),
-            confidence: n.confidence().to_f32(),
-            last_used: n.last_used(),
-        })
-        .collect()
 }
 
 /// The counters of a FALCON agent's network, with its clamp events and merges.
@@ -488,12 +428,6 @@ mod tests {
         let stats = expected_stats(core.network(), core.stats().clamps, merges);
         assert_eq!(learner.stats(), stats);
         assert!(
-            learner
-                .td_state()
-                .is_some_and(|(s, e)| s == core.stats() && e == core.epsilon())
-        );
-        assert_eq!(learner.network_stats(), core.network().stats());
-        assert!(
             learner.start_trial(2.0).is_ok(),
             "TD-FALCON has no start reward"
         );
@@ -504,17 +438,8 @@ mod tests {
         let mut loaded = load(ScalarKind::Fixed, CAP, SnapshotKind::TdFalcon, &bytes)
             .unwrap()
             .unwrap();
-        assert_eq!(loaded.nodes(), learner.nodes());
-        assert_eq!(loaded.nodes().len(), CAP);
-        let first = &loaded.nodes()[0];
-        let node = &core.network().categories()[0];
-        assert_eq!(first.confidence, node.confidence().to_f32());
-        assert_eq!(first.reward, node.reward_template().map(I16F16::to_f32));
-        assert_eq!(first.state.len(), STATE_DIM);
-        assert_eq!(first.action.len(), ACTIONS);
-        assert_eq!(first.last_used, node.last_used());
-        assert_eq!(loaded.network_stats(), core.network().stats());
-        assert_eq!(loaded.td_state(), learner.td_state());
+        // The loaded agent holds what was saved: nodes, counters, ε and the TD counters.
+        assert_eq!(loaded.snapshot().unwrap().unwrap(), bytes);
         assert_eq!(
             loaded.stats().merges,
             0,
@@ -556,7 +481,6 @@ mod tests {
             "the policy acted"
         );
         assert_eq!(learner.stats(), expected_stats(core.network(), 0, merges));
-        assert_eq!(learner.td_state(), None);
 
         let bytes = learner.snapshot().unwrap().unwrap();
         let mut buf = vec![0; core.snapshot_len()];
@@ -564,13 +488,7 @@ mod tests {
         let mut loaded = load(ScalarKind::F32, CAP, SnapshotKind::RFalcon, &bytes)
             .unwrap()
             .unwrap();
-        assert_eq!(loaded.nodes(), learner.nodes());
-        let last = &core.network().categories()[CAP - 1];
-        assert_eq!(loaded.nodes().len(), CAP);
-        assert_eq!(loaded.nodes()[CAP - 1].state, last.state_template());
-        assert_eq!(loaded.nodes()[CAP - 1].action, last.action_template());
-        assert_eq!(loaded.network_stats(), core.network().stats());
-        assert_eq!(loaded.td_state(), None);
+        assert_eq!(loaded.snapshot().unwrap().unwrap(), bytes);
         let played = greedy(|o, rng| loaded.act_greedy(o, rng).unwrap());
         assert_eq!(
             played,

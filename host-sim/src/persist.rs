@@ -14,7 +14,9 @@
 //!   the success rate;
 //! - [`describe`] (`inspect`) prints the parameters, the node count, a confidence histogram and
 //!   the categories read as rules: a box of sonar readings and a target bearing, an action, and
-//!   the range of Q values the node has learned.
+//!   the range of Q values the node has learned. It reads the snapshot without loading an
+//!   agent (`falcon_core::snapshot::contents`), so it describes a network of any shape; `eval`
+//!   plays the minefield and needs an agent of its shape.
 //!
 //! Files are untrusted input: every failure (unreadable file, corrupted or truncated bytes, a
 //! snapshot of another shape) is an [`Error`] with one clear line, which the command line
@@ -23,7 +25,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use falcon_core::snapshot::{self, SnapshotInfo, SnapshotKind};
+use falcon_core::snapshot::{self, AgentState, Contents, SavedNode, SnapshotInfo, SnapshotKind};
 use falcon_core::{Exploration, Params, TdRule};
 use falcon_tasks::minefield::{ACTIONS, BEARINGS, Config as FieldConfig, Minefield, Outcome};
 use falcon_tasks::minefield::{SONARS, STATE_DIM};
@@ -32,7 +34,7 @@ use rand_pcg::Pcg32;
 
 use crate::agents::{CAPACITIES, ScalarKind};
 use crate::error::Error;
-use crate::falcon::{self, FalconAgent, NodeView};
+use crate::falcon::{self, FalconAgent};
 use crate::report;
 
 /// The largest file `load_agent` reads: a snapshot of the largest capacity of the menu.
@@ -85,8 +87,8 @@ pub fn load_agent(bytes: &[u8]) -> Result<(SnapshotInfo, Box<dyn FalconAgent>), 
     }
     if [info.state, info.action] != [STATE_DIM, ACTIONS] {
         return Err(Error::run(format!(
-            "the snapshot's network has {} state values and {} actions; host-sim reads \
-             minefield agents ({STATE_DIM} and {ACTIONS})",
+            "the snapshot's network has {} state values and {} actions, and eval plays the \
+             minefield ({STATE_DIM} and {ACTIONS}); inspect describes a snapshot of any shape",
             info.state, info.action
         )));
     }
@@ -223,16 +225,22 @@ pub fn with_agent_file<T: Send>(
     })?
 }
 
-/// The report of `inspect`.
-pub fn describe(
-    path: &Path,
-    info: &SnapshotInfo,
-    agent: &dyn FalconAgent,
-    max_rules: Option<usize>,
-) -> String {
+/// Reads the snapshot file at `path` and describes it ([`describe`]): a snapshot of any shape,
+/// since a description needs no agent of its type.
+pub fn inspect_file(path: &Path, max_rules: Option<usize>) -> Result<String, Error> {
+    let bytes = read_file(path)?;
+    let contents =
+        snapshot::contents(&bytes).map_err(|e| Error::run(format!("{}: {e}", path.display())))?;
+    Ok(describe(path, &contents, max_rules))
+}
+
+/// The report of `inspect`: the snapshot's shape, counters, parameters, a confidence histogram
+/// and the nodes read as rules. A network of the minefield's shape reads as sonar ranges, a
+/// target bearing and a move; any other shape as its template values.
+pub fn describe(path: &Path, contents: &Contents<'_>, max_rules: Option<usize>) -> String {
+    let info = &contents.info;
     let mut out = String::new();
-    let nodes = agent.nodes();
-    let stats = agent.network_stats();
+    let stats = contents.stats;
     let _ = writeln!(
         out,
         "{}: {} ({}), snapshot format {}, {} bytes",
@@ -242,18 +250,32 @@ pub fn describe(
         info.version,
         info.len
     );
+    let minefield = [info.state, info.action] == [STATE_DIM, ACTIONS];
     let _ = writeln!(
         out,
-        "network: {}, {} state values, {} actions, capacity {}, {} committed nodes (+1 \
+        "network: {}, {} state values, {} actions{}, capacity {}, {} committed nodes (+1 \
          uncommitted), step clock {}",
-        info.scalar, info.state, info.action, info.capacity, info.nodes, info.clock
+        info.scalar,
+        info.state,
+        info.action,
+        if minefield {
+            " (the minefield's shape)"
+        } else {
+            ""
+        },
+        info.capacity,
+        info.nodes,
+        info.clock
     );
     let _ = writeln!(
         out,
         "counters: {} evictions, {} drops, {} pruned, {} overwrites",
         stats.evictions, stats.drops, stats.pruned, stats.overwrites
     );
-    if let Some((td, epsilon)) = agent.td_state() {
+    if let AgentState::Td {
+        epsilon, stats: td, ..
+    } = contents.agent
+    {
         let _ = writeln!(
             out,
             "agent: {} trials, {} learning steps, {} clamp events, epsilon {epsilon}",
@@ -261,22 +283,27 @@ pub fn describe(
         );
     }
     out.push_str(&describe_params(&info.params, info.kind));
-    out.push_str(&histogram(&nodes));
-    let shown = max_rules.unwrap_or(nodes.len()).min(nodes.len());
+    out.push_str(&histogram(contents.nodes().map(|n| n.confidence)));
+    let shown = max_rules.unwrap_or(info.nodes).min(info.nodes);
     // A TD node's reward template holds the Q values it learned; R-FALCON's the rewards.
     let value = if info.kind == SnapshotKind::RFalcon {
         "reward"
     } else {
         "Q"
     };
+    let legend = if minefield {
+        "IF sonar in [min, max] (left, front-left, front, front-right, right; 1 = adjacent \
+         obstacle) AND target bearing THEN action"
+    } else {
+        "IF state template THEN action"
+    };
     let _ = writeln!(
         out,
-        "rules ({shown} of {}): IF sonar in [min, max] (left, front-left, front, front-right, \
-         right; 1 = adjacent obstacle) AND target bearing THEN action, {value} in [lo, hi]",
-        nodes.len()
+        "rules ({shown} of {}): {legend}, {value} in [lo, hi]",
+        info.nodes
     );
-    for (j, node) in nodes.iter().take(shown).enumerate() {
-        let _ = writeln!(out, "  {}", rule(j, node, value));
+    for (j, node) in contents.nodes().take(shown).enumerate() {
+        let _ = writeln!(out, "  {}", rule(j, &node, minefield, value));
     }
     out
 }
@@ -354,10 +381,10 @@ fn describe_params(p: &Params, kind: SnapshotKind) -> String {
 }
 
 /// Ten bins of width 0.1; the last one holds 1.0.
-fn histogram(nodes: &[NodeView]) -> String {
+fn histogram(confidences: impl Iterator<Item = f32>) -> String {
     let mut bins = [0usize; 10];
-    for n in nodes {
-        let b = ((n.confidence * 10.0) as usize).min(9);
+    for c in confidences {
+        let b = ((c * 10.0) as usize).min(9);
         bins[b] += 1;
     }
     let most = bins.iter().copied().max().unwrap_or(0).max(1);
@@ -390,27 +417,39 @@ const BEARING_NAMES: [&str; BEARINGS] = [
     "front-left",
 ];
 
-/// One node as a rule; `value` names what the reward template holds.
-fn rule(j: usize, node: &NodeView, value: &str) -> String {
-    let mut s = format!("#{j:<4} IF sonar");
-    for i in 0..SONARS {
-        let lo = node.state.get(i).copied().unwrap_or(0.0);
-        let hi = 1.0 - node.state.get(SONARS + i).copied().unwrap_or(0.0);
-        let _ = write!(s, " [{lo:.2},{hi:.2}]");
-    }
-    let bearing = node.state.get(2 * SONARS..).unwrap_or(&[]);
-    let set: Vec<&str> = bearing
-        .iter()
-        .zip(BEARING_NAMES)
-        .filter(|&(&v, _)| v >= 0.5)
-        .map(|(_, name)| name)
-        .collect();
-    let target = if set.is_empty() {
-        "any".to_string()
+/// One node as a rule; `value` names what the reward template holds. A node of the
+/// minefield's shape reads as sonar ranges and a bearing (`minefield`), any other as its state
+/// template.
+fn rule(j: usize, node: &SavedNode<'_>, minefield: bool, value: &str) -> String {
+    let state: Vec<f32> = node.state().collect();
+    let action: Vec<f32> = node.action().collect();
+    let mut s = format!("#{j:<4} IF ");
+    if minefield {
+        s.push_str("sonar");
+        for i in 0..SONARS {
+            let lo = state.get(i).copied().unwrap_or(0.0);
+            let hi = 1.0 - state.get(SONARS + i).copied().unwrap_or(0.0);
+            let _ = write!(s, " [{lo:.2},{hi:.2}]");
+        }
+        let bearing = state.get(2 * SONARS..).unwrap_or(&[]);
+        let set: Vec<&str> = bearing
+            .iter()
+            .zip(BEARING_NAMES)
+            .filter(|&(&v, _)| v >= 0.5)
+            .map(|(_, name)| name)
+            .collect();
+        let target = if set.is_empty() {
+            "any".to_string()
+        } else {
+            set.join("|")
+        };
+        let _ = write!(s, " AND target {target}");
     } else {
-        set.join("|")
-    };
-    let _ = write!(s, " AND target {target} THEN {}", action_text(&node.action));
+        let values: Vec<String> = state.iter().map(|v| format!("{v:.2}")).collect();
+        let _ = write!(s, "state [{}]", values.join(" "));
+    }
+    let names = if minefield { &MOVES[..] } else { &[] };
+    let _ = write!(s, " THEN {}", action_text(&action, names));
     let _ = write!(
         s,
         ", {value} in [{:.3}, {:.3}]  (confidence {:.3}, last used at step {})",
@@ -423,13 +462,18 @@ fn rule(j: usize, node: &NodeView, value: &str) -> String {
 }
 
 /// A one-hot action template is "move NAME"; R-FALCON's penalty template (all ones but one) is
-/// "not NAME"; anything else is the vector.
-fn action_text(action: &[f32]) -> String {
+/// "not NAME"; anything else is the vector. Actions without a name in `names` are numbered
+/// ("action 1").
+fn action_text(action: &[f32], names: &[&str]) -> String {
     let ones: Vec<usize> = (0..action.len()).filter(|&a| action[a] == 1.0).collect();
     let zeros: Vec<usize> = (0..action.len()).filter(|&a| action[a] == 0.0).collect();
-    let name = |a: usize| MOVES.get(a).copied().unwrap_or("?");
+    let name = |a: usize| {
+        names
+            .get(a)
+            .map_or_else(|| format!("action {a}"), |n| format!("move {n}"))
+    };
     if ones.len() == 1 && zeros.len() + 1 == action.len() {
-        format!("move {}", name(ones[0]))
+        name(ones[0])
     } else if zeros.len() == 1 && ones.len() + 1 == action.len() {
         format!("not {}", name(zeros[0]))
     } else {
@@ -473,7 +517,6 @@ mod tests {
         let bytes = agent.save(&mut buf).unwrap().to_vec();
         let (info, mut loaded) = load_agent(&bytes).unwrap();
         assert_eq!((info.capacity, info.nodes), (100, agent.network().len()));
-        assert_eq!(loaded.nodes().len(), info.nodes);
         let mut env = Minefield::new(FieldConfig::default(), 9).unwrap();
         let (mut a, mut b) = (Pcg32::seed_from_u64(1), Pcg32::seed_from_u64(1));
         for _ in 0..200 {

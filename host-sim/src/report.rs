@@ -399,16 +399,23 @@ pub fn write_curves(
     series: &[(String, &[BlockSummary])],
 ) -> Result<Vec<PathBuf>, Error> {
     let mut written = Vec::new();
-    for curve in Curve::ALL {
-        let target = if curve == Curve::Success {
-            path.to_path_buf()
-        } else {
-            sibling(path, curve.stem())
-        };
+    for (curve, target) in Curve::ALL.into_iter().zip(curve_paths(path)) {
         chart(title, curve, series).write(&target)?;
         written.push(target);
     }
     Ok(written)
+}
+
+/// The files [`write_curves`] writes for `path`, in the order of [`Curve::ALL`]: `path` itself
+/// for the success curve, the others beside it.
+pub fn curve_paths(path: &Path) -> [PathBuf; 3] {
+    Curve::ALL.map(|curve| {
+        if curve == Curve::Success {
+            path.to_path_buf()
+        } else {
+            sibling(path, curve.stem())
+        }
+    })
 }
 
 /// `dir/name.ext` becomes `dir/name-suffix.ext`.

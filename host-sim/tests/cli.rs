@@ -216,3 +216,154 @@ fn compare_and_bench_write_json_to_stdout() {
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(doc["nodes"], 8);
 }
+
+/// `host-sim args`, expected to be refused as a usage error (status 2) before any work, with a
+/// message that contains every one of `says`.
+fn refused(args: &[&str], says: &[&str]) {
+    let started = std::time::Instant::now();
+    let out = host_sim(args);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    for s in says {
+        assert!(err.contains(s), "{args:?}: {err:?} does not say {s:?}");
+    }
+    // Every one of them asks for minutes of work: the refusal came first.
+    assert!(started.elapsed().as_secs() < 60, "{args:?}");
+}
+
+#[test]
+fn counts_out_of_range_name_the_option_and_the_limit() {
+    let long = ["--trials", "100000"];
+    refused(&["run", "--trials", "-5"], &["'-5'", "--trials"]);
+    refused(&["run", "--trials", "0"], &["'0'", "--trials"]);
+    refused(
+        &[&["run"][..], &long, &["--runs", "0"]].concat(),
+        &["--runs"],
+    );
+    refused(
+        &[&["run"][..], &long, &["--block", "0"]].concat(),
+        &["--block"],
+    );
+    refused(
+        &["eval", "--load", "x.bin", "--trials", "-1"],
+        &["--trials"],
+    );
+    refused(&["compare", "--trials", "0"], &["--trials"]);
+    refused(
+        &[&["run"][..], &long, &["--mines", "1000"]].concat(),
+        &["1000", "16 x 16", "at most 254"],
+    );
+    refused(&["bench", "--steps", "0"], &["'0'", "--steps"]);
+}
+
+#[test]
+fn outputs_are_refused_before_the_run() {
+    let dir = scratch("outputs");
+    let jpg = dir.join("out.jpg");
+    refused(
+        &["run", "--trials", "100000", "--plot", jpg.to_str().unwrap()],
+        &["out.jpg", ".svg or .png"],
+    );
+    refused(
+        &[
+            "run", "--agent", "bpq", "--trials", "100000", "--save", "x.bin",
+        ],
+        &["BP-Q has no snapshot format"],
+    );
+    refused(
+        &["compare", "--agent", "bpq", "--trials", "100000"],
+        &["compare runs the FALCON agents only, not BP-Q"],
+    );
+    assert!(
+        std::fs::read_dir(&dir).unwrap().next().is_none(),
+        "nothing written"
+    );
+}
+
+#[test]
+fn capacity_sweep_takes_spaces_and_refuses_agents_without_a_capacity() {
+    refused(
+        &["capacity-sweep", "--agent", "tabular", "--capacities", "16"],
+        &["Tabular Q has no capacity"],
+    );
+    refused(
+        &["capacity-sweep", "--capacities", "16 17"],
+        &["\"17\" is not compiled in"],
+    );
+    let dir = scratch("sweep");
+    let md = dir.join("sweep.md");
+    let out = host_sim(&[
+        "capacity-sweep",
+        "--capacities",
+        "16 32",
+        "--scalars",
+        "f32",
+        "--trials",
+        "10",
+        "--runs",
+        "1",
+        "--block",
+        "10",
+        "--quiet",
+        "--out",
+        md.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let rows = json_of(&md.with_extension("json"))["rows"].clone();
+    let capacities: Vec<_> = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["capacity"].clone())
+        .collect();
+    assert_eq!(capacities, [16, 32], "{rows}");
+}
+
+#[test]
+fn inspect_describes_a_snapshot_of_any_shape_and_eval_says_what_it_needs() {
+    use falcon_core::{ActionSet, Next, Params, Snapshot, TdFalcon};
+    use rand_core::SeedableRng;
+
+    // A corridor-like agent: 2 state values, 2 actions.
+    let mut agent = TdFalcon::<f32, 2, 2, 16>::new(&Params::delayed_reward().check().unwrap());
+    let mut rng = rand_pcg::Pcg32::seed_from_u64(2);
+    for x in [0.0f32, 0.5, 1.0] {
+        agent
+            .act(&[x, 1.0 - x], ActionSet::all(2), &mut rng)
+            .unwrap();
+        agent.learn(1.0, Next::Success, &mut rng).unwrap();
+        agent.end_trial();
+    }
+    let nodes = agent.network().len();
+    let dir = scratch("shape");
+    let path = dir.join("corridor.bin");
+    let mut buf = vec![0; agent.snapshot_len()];
+    std::fs::write(&path, agent.save(&mut buf).unwrap()).unwrap();
+
+    let out = host_sim(&["inspect", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let report = text(&out.stdout);
+    assert!(
+        report.contains("2 state values, 2 actions, capacity 16"),
+        "{report}"
+    );
+    assert!(
+        report.contains("agent: 3 trials, 3 learning steps"),
+        "{report}"
+    );
+    assert!(
+        report.contains(&format!("rules ({nodes} of {nodes}): IF state template")),
+        "{report}"
+    );
+    assert!(
+        report.contains("IF state [0.00 1.00] THEN action "),
+        "{report}"
+    );
+
+    let out = host_sim(&["eval", "--load", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = text(&out.stderr);
+    assert!(err.contains(path.to_str().unwrap()), "{err}");
+    assert!(err.contains("2 state values and 2 actions"), "{err}");
+    assert!(err.contains("inspect describes"), "{err}");
+}

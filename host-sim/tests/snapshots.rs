@@ -68,7 +68,6 @@ fn train_save_load_evaluate_inspect() {
         assert_eq!(read, bytes);
         let (info, mut agent) = persist::load_agent(&read).unwrap();
         assert_eq!(persist::agent_name(&info), "BQ-FALCON");
-        assert_eq!(agent.nodes().len(), info.nodes);
         let a = persist::evaluate(agent.as_mut(), field(), 100, 9).unwrap();
         let b = persist::evaluate(agent.as_mut(), field(), 100, 9).unwrap();
         assert_eq!(
@@ -77,7 +76,7 @@ fn train_save_load_evaluate_inspect() {
         );
         assert!(a.success > 0.2, "{a:?}");
         assert!((a.success + a.hit_mine + a.timeout - 1.0).abs() < 1e-9);
-        let text = persist::describe(&path, &info, agent.as_ref(), Some(3));
+        let text = persist::inspect_file(&path, Some(3)).unwrap();
         assert!(text.contains("BQ-FALCON") && text.contains("confidence histogram"));
         assert!(text.contains("rules (3 of"), "{text}");
         std::fs::remove_dir_all(dir).unwrap();

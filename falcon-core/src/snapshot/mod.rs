@@ -130,6 +130,7 @@
 //! in small pieces; loading reads a `&[u8]`, which on most microcontrollers can be the flash
 //! itself.
 
+mod contents;
 mod crc;
 mod read;
 #[cfg(test)]
@@ -145,6 +146,7 @@ use crate::params::Params;
 use crate::r_falcon::RFalcon;
 use crate::scalar::Scalar;
 use crate::td::{TdFalcon, TdStats};
+pub use contents::{AgentState, Contents, Nodes, SavedNode, Values, contents};
 use read::Parsed;
 use wire::TdTail;
 use write::{Parts, Sink, Tail};

@@ -18,9 +18,15 @@ pub(super) struct Reader<'a> {
     rest: &'a [u8],
 }
 
+impl core::fmt::Debug for Reader<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "Reader({} bytes left)", self.rest.len())
+    }
+}
+
 impl<'a> Reader<'a> {
     /// Decodes the next value; a decoding failure is a malformed body.
-    fn take<T: Deserialize<'a>>(&mut self) -> Result<T, SnapshotError> {
+    pub(super) fn take<T: Deserialize<'a>>(&mut self) -> Result<T, SnapshotError> {
         let (value, rest) = postcard::take_from_bytes(self.rest).map_err(malformed)?;
         self.rest = rest;
         Ok(value)
@@ -43,9 +49,9 @@ fn malformed(e: postcard::Error) -> SnapshotError {
 pub(crate) struct Parsed<'a> {
     pub(super) info: SnapshotInfo,
     pub(super) config: Config,
-    stats: Stats,
+    pub(super) stats: Stats,
     /// The node section (field 11 after the count).
-    nodes: Reader<'a>,
+    pub(super) nodes: Reader<'a>,
     pub(super) tail: Tail,
 }
 

@@ -48,14 +48,17 @@ impl Config {
     /// use falcon_tasks::minefield::{Config, ConfigError};
     /// assert_eq!(Config::default().validate(), Ok(()));
     /// let crowded = Config { size: 4, mines: 15, ..Config::default() };
-    /// assert_eq!(crowded.validate(), Err(ConfigError::TooManyMines));
+    /// assert_eq!(crowded.validate(), Err(ConfigError::TooManyMines { mines: 15, size: 4 }));
     /// ```
     pub const fn validate(&self) -> Result<(), ConfigError> {
         if self.size < 2 || self.size > MAX_SIZE {
             return Err(ConfigError::SizeOutOfRange);
         }
         if self.mines as u32 > self.cells() - 2 {
-            return Err(ConfigError::TooManyMines);
+            return Err(ConfigError::TooManyMines {
+                mines: self.mines,
+                size: self.size,
+            });
         }
         if self.max_steps == 0 {
             return Err(ConfigError::ZeroMaxSteps);
@@ -98,7 +101,12 @@ pub enum ConfigError {
     /// `size` is not in `2..=`[`MAX_SIZE`].
     SizeOutOfRange,
     /// `mines` is larger than `size² − 2`.
-    TooManyMines,
+    TooManyMines {
+        /// The mines asked for.
+        mines: u16,
+        /// The side of the field.
+        size: u8,
+    },
     /// `max_steps` is 0.
     ZeroMaxSteps,
     /// The layout's heading is not in `0..8`.
@@ -132,7 +140,12 @@ impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::SizeOutOfRange => write!(f, "grid size must be in 2..={MAX_SIZE}"),
-            Self::TooManyMines => write!(f, "too many mines: at most size*size - 2 fit"),
+            Self::TooManyMines { mines, size } => write!(
+                f,
+                "too many mines: {mines} do not fit on a {size} x {size} field, at most {} do \
+                 (every cell but the vehicle's and the target's)",
+                u32::from(*size) * u32::from(*size) - 2
+            ),
             Self::ZeroMaxSteps => write!(f, "max_steps must be at least 1"),
             Self::HeadingOutOfRange => write!(f, "layout heading must be in 0..8"),
             Self::VehicleOutOfGrid => write!(f, "layout vehicle is off the grid"),
@@ -187,21 +200,39 @@ mod tests {
         assert_eq!(with(255, 0, 1).validate(), Err(ConfigError::SizeOutOfRange));
         // size² − 2 mines fit, one more does not.
         assert_eq!(with(2, 2, 1).validate(), Ok(()));
-        assert_eq!(with(2, 3, 1).validate(), Err(ConfigError::TooManyMines));
+        assert_eq!(
+            with(2, 3, 1).validate(),
+            Err(ConfigError::TooManyMines { mines: 3, size: 2 })
+        );
         assert_eq!(with(32, 1022, 1).validate(), Ok(()));
-        assert_eq!(with(32, 1023, 1).validate(), Err(ConfigError::TooManyMines));
+        assert_eq!(
+            with(32, 1023, 1).validate(),
+            Err(ConfigError::TooManyMines {
+                mines: 1023,
+                size: 32
+            })
+        );
         assert_eq!(
             with(32, u16::MAX, 1).validate(),
-            Err(ConfigError::TooManyMines)
+            Err(ConfigError::TooManyMines {
+                mines: u16::MAX,
+                size: 32
+            })
         );
         assert_eq!(with(16, 10, 0).validate(), Err(ConfigError::ZeroMaxSteps));
+        // The message says how many fit.
+        let text = with(16, 1000, 1).validate().unwrap_err().to_string();
+        assert!(
+            text.contains("1000 do not fit on a 16 x 16 field, at most 254"),
+            "{text}"
+        );
     }
 
     #[test]
     fn errors_display_something() {
         let all = [
             ConfigError::SizeOutOfRange,
-            ConfigError::TooManyMines,
+            ConfigError::TooManyMines { mines: 3, size: 2 },
             ConfigError::ZeroMaxSteps,
             ConfigError::HeadingOutOfRange,
             ConfigError::VehicleOutOfGrid,

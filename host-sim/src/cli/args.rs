@@ -19,16 +19,16 @@ use crate::experiment::Experiment;
 #[derive(Debug, Clone, Args)]
 pub struct ProtocolArgs {
     /// Trials per run.
-    #[arg(long, default_value_t = 3000)]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 3000)]
     pub trials: u32,
     /// Independent runs.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 10)]
     pub runs: u32,
     /// Experiment seed; run k uses seeds derived from it and k only.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Trials per block.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 200)]
     pub block: u32,
     /// The number type of the network.
     #[arg(long, value_enum, default_value_t = ScalarKind::F32)]
@@ -107,8 +107,14 @@ pub fn experiment(
         )));
     }
     let field = protocol.field.config(reward.scheme())?;
-    if protocol.trials == 0 || protocol.runs == 0 || protocol.block == 0 {
-        return Err(Error::usage("trials, runs and block must be at least 1"));
+    for (name, value) in [
+        ("trials", protocol.trials),
+        ("runs", protocol.runs),
+        ("block", protocol.block),
+    ] {
+        if value == 0 {
+            return Err(Error::usage(format!("--{name} must be at least 1, not 0")));
+        }
     }
     Ok(Experiment {
         agent: AgentSpec {
@@ -195,23 +201,32 @@ mod tests {
                  2048, 4096, 8192]"
             )
         );
-        for zero in [
-            ProtocolArgs {
-                trials: 0,
-                ..protocol()
-            },
-            ProtocolArgs {
-                runs: 0,
-                ..protocol()
-            },
-            ProtocolArgs {
-                block: 0,
-                ..protocol()
-            },
+        for (zero, name) in [
+            (
+                ProtocolArgs {
+                    trials: 0,
+                    ..protocol()
+                },
+                "trials",
+            ),
+            (
+                ProtocolArgs {
+                    runs: 0,
+                    ..protocol()
+                },
+                "runs",
+            ),
+            (
+                ProtocolArgs {
+                    block: 0,
+                    ..protocol()
+                },
+                "block",
+            ),
         ] {
             assert_eq!(
-                refused(zero, ok.clone()).as_deref(),
-                Some("trials, runs and block must be at least 1")
+                refused(zero, ok.clone()),
+                Some(format!("--{name} must be at least 1, not 0"))
             );
         }
         let crowded = ProtocolArgs {

@@ -15,7 +15,12 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 256)]
     pub nodes: usize,
     /// Timed steps of the core (the reference gets a tenth, at least one batch).
-    #[arg(long, default_value_t = 20_000)]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..),
+        default_value_t = 20_000
+    )]
     pub steps: usize,
     /// Seed of the growing run.
     #[arg(long, default_value_t = 1)]

@@ -41,7 +41,7 @@ pub struct CompareArgs {
     #[arg(long, value_enum, default_value_t = Reward::Delayed)]
     pub reward: Reward,
     /// Trials to run in lockstep.
-    #[arg(long, default_value_t = 300)]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 300)]
     pub trials: u32,
     /// Experiment seed (the trials of run 0 of `run --seed`).
     #[arg(long, default_value_t = 1)]

@@ -18,7 +18,7 @@ pub struct EvalArgs {
     #[arg(long)]
     pub load: PathBuf,
     /// Trials to play.
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 500)]
     pub trials: u32,
     /// Seed of the trials' minefields and of the agent's tie-breaking.
     #[arg(long, default_value_t = 1)]

@@ -1,4 +1,4 @@
-//! `inspect`: what a saved agent holds (`crate::persist::describe`).
+//! `inspect`: what a snapshot of any shape holds (`crate::persist::describe`).
 
 use std::path::PathBuf;
 
@@ -17,9 +17,6 @@ pub struct InspectArgs {
 
 /// The `inspect` command.
 pub fn inspect(args: &InspectArgs) -> Result<(), Error> {
-    let text = persist::with_agent_file(&args.path, |info, agent| {
-        Ok(persist::describe(&args.path, &info, agent, args.max_rules))
-    })?;
-    print!("{text}");
+    print!("{}", persist::inspect_file(&args.path, args.max_rules)?);
     Ok(())
 }

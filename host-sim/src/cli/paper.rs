@@ -25,7 +25,7 @@ pub struct PaperArgs {
     pub options: OptionArgs,
     /// Trials per run of the baselines (BP-Q, direct NDP, tabular Q-learning), which learn
     /// far more slowly than FALCON.
-    #[arg(long, default_value_t = 60_000)]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 60_000)]
     pub baseline_trials: u32,
     /// Leave the baselines out of the report.
     #[arg(long)]

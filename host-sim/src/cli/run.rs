@@ -35,11 +35,18 @@ pub struct RunArgs {
     pub csv: Option<Output>,
     /// Write the success curve (SVG or PNG by extension); the normalized-step and node curves go
     /// beside it with `-normalized-step` and `-nodes` added to the name.
-    #[arg(long)]
+    #[arg(long, value_parser = chart_path)]
     pub plot: Option<PathBuf>,
     /// Save the agent of run 1 after its last trial as a snapshot (for `eval` and `inspect`).
     #[arg(long)]
     pub save: Option<PathBuf>,
+}
+
+/// A chart path of `--plot`: its extension must name a format the charts are written in.
+fn chart_path(s: &str) -> Result<PathBuf, String> {
+    let path = PathBuf::from(s);
+    crate::plot::check_path(&path).map_err(|e| e.to_string())?;
+    Ok(path)
 }
 
 /// The `run` command.
@@ -55,7 +62,8 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     for o in [&args.json, &args.csv].into_iter().flatten() {
         o.check()?;
     }
-    for path in [&args.plot, &args.save].into_iter().flatten() {
+    let plots = args.plot.as_deref().map(report::curve_paths);
+    for path in plots.iter().flatten().chain(&args.save) {
         check_writable(path)?;
     }
     let label = format!("{} {:?}", args.agent.paper_name(), args.reward);

@@ -163,8 +163,8 @@ pub struct Chart {
 pub enum PlotError {
     /// The path ends neither in `.svg` nor in `.png` (case-insensitive).
     UnsupportedExtension(PathBuf),
-    /// Writing or renaming the file failed.
-    Io(std::io::Error),
+    /// Writing or renaming the file at the path failed.
+    Io(PathBuf, std::io::Error),
     /// The PNG encoder failed.
     Encode(String),
 }
@@ -177,7 +177,7 @@ impl fmt::Display for PlotError {
                 "unsupported chart file extension (expected .svg or .png): {}",
                 path.display()
             ),
-            Self::Io(e) => write!(f, "cannot write chart: {e}"),
+            Self::Io(path, e) => write!(f, "cannot write {}: {e}", path.display()),
             Self::Encode(e) => write!(f, "cannot encode PNG: {e}"),
         }
     }
@@ -186,16 +186,39 @@ impl fmt::Display for PlotError {
 impl std::error::Error for PlotError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
-            Self::Io(e) => Some(e),
+            Self::Io(_, e) => Some(e),
             _ => None,
         }
     }
 }
 
-impl From<std::io::Error> for PlotError {
-    fn from(e: std::io::Error) -> Self {
-        Self::Io(e)
+/// The file formats of a chart, chosen by the extension of its path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Format {
+    Svg,
+    Png,
+}
+
+impl Format {
+    /// The format of a chart written to `path`: `.svg` or `.png`, case-insensitive.
+    fn of(path: &Path) -> Result<Self, PlotError> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("svg") => Ok(Self::Svg),
+            Some("png") => Ok(Self::Png),
+            _ => Err(PlotError::UnsupportedExtension(path.to_path_buf())),
+        }
     }
+}
+
+/// Checks that [`Chart::write`] can write a chart of the format of `path` (its extension), to
+/// refuse a bad path before the work that produces the chart.
+pub fn check_path(path: &Path) -> Result<(), PlotError> {
+    Format::of(path).map(|_| ())
 }
 
 impl Chart {
@@ -234,14 +257,9 @@ impl Chart {
     /// The bytes go to a temporary file in the same folder, which is then
     /// renamed to `path`, so readers never see a partly written chart.
     pub fn write(&self, path: &Path) -> Result<(), PlotError> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        let bytes = match ext.as_deref() {
-            Some("svg") => self.to_svg().into_bytes(),
-            Some("png") => self.to_png()?,
-            _ => return Err(PlotError::UnsupportedExtension(path.to_path_buf())),
+        let bytes = match Format::of(path)? {
+            Format::Svg => self.to_svg().into_bytes(),
+            Format::Png => self.to_png()?,
         };
         let Some(name) = path.file_name() else {
             return Err(PlotError::UnsupportedExtension(path.to_path_buf()));
@@ -264,7 +282,7 @@ impl Chart {
             // Best effort: the original error is what matters.
             let _ = std::fs::remove_file(&tmp);
         }
-        result.map_err(PlotError::Io)
+        result.map_err(|e| PlotError::Io(path.to_path_buf(), e))
     }
 }
 
@@ -579,7 +597,17 @@ mod tests {
             assert!(err.to_string().contains("unsupported"));
         }
         let missing = dir.join("no-such-folder").join("chart.svg");
-        assert!(matches!(chart.write(&missing), Err(PlotError::Io(_))));
+        let err = chart.write(&missing).unwrap_err();
+        assert!(matches!(err, PlotError::Io(..)), "{err}");
+        assert!(err.to_string().contains(missing.to_str().unwrap()), "{err}");
+        for (path, ok) in [
+            ("a.SVG", true),
+            ("a.png", true),
+            ("a.jpg", false),
+            ("svg", false),
+        ] {
+            assert_eq!(check_path(Path::new(path)).is_ok(), ok, "{path}");
+        }
 
         let mut names: Vec<String> = std::fs::read_dir(&dir)
             .unwrap()
