@@ -9,7 +9,10 @@
 //!   `[0, 1]`, wrong length, invalid action). A call that returns it has left the network exactly
 //!   as it was;
 //! - [`Error`]: what agent calls return, wrapping [`InputError`] and the protocol errors of the
-//!   sense-act-learn loop.
+//!   sense-act-learn loop; [`ParamError`] and the snapshot module's `SnapshotError` convert
+//!   into it, so a function that checks parameters, restores a snapshot and runs the agent can
+//!   return `Result<_, falcon_core::Error>` and use `?` on all three (no allocation, no
+//!   `Box<dyn Error>`).
 
 use core::fmt;
 
@@ -142,10 +145,10 @@ impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Self::NonFinite { channel, index } => {
-                write!(f, "{channel} value {index} is not finite")
+                write!(f, "the {channel} value at index {index} is not finite")
             }
             Self::OutOfRange { channel, index } => {
-                write!(f, "{channel} value {index} is outside [0, 1]")
+                write!(f, "the {channel} value at index {index} is outside [0, 1]")
             }
             Self::WrongLength {
                 channel,
@@ -167,8 +170,22 @@ impl fmt::Display for InputError {
 
 impl core::error::Error for InputError {}
 
-/// An error of an agent call (sense, act, learn). The call changed nothing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The crate's error: what an agent call (sense, act, learn) returns, and what the other errors
+/// convert into for one `?`. An agent call that returns it changed nothing.
+///
+/// ```
+/// use falcon_core::{ActionSet, Error, Params, TdFalcon};
+///
+/// fn first_move(state: &[f32]) -> Result<usize, Error> {
+///     let config = Params::delayed_reward().check()?; // a ParamError
+///     let agent = TdFalcon::<f32, 2, 2, 8>::new(&config);
+///     let mut rng = rand_pcg::Pcg32::new(1, 1);
+///     Ok(agent.act_greedy(state, ActionSet::all(2), &mut rng)?) // an agent Error
+/// }
+/// assert!(first_move(&[0.5, 0.5]).is_ok());
+/// assert!(matches!(first_move(&[0.5]), Err(Error::Input(_))));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 #[non_exhaustive]
 pub enum Error {
@@ -176,6 +193,11 @@ pub enum Error {
     Input(InputError),
     /// `learn` was called without an action chosen by `act` since the last learning step.
     NoPendingAction,
+    /// A parameter is outside its domain ([`crate::Params::check`]).
+    Params(ParamError),
+    /// A snapshot could not be written or read (feature `snapshot`).
+    #[cfg(feature = "snapshot")]
+    Snapshot(crate::snapshot::SnapshotError),
 }
 
 impl From<InputError> for Error {
@@ -184,11 +206,27 @@ impl From<InputError> for Error {
     }
 }
 
+impl From<ParamError> for Error {
+    fn from(e: ParamError) -> Self {
+        Self::Params(e)
+    }
+}
+
+#[cfg(feature = "snapshot")]
+impl From<crate::snapshot::SnapshotError> for Error {
+    fn from(e: crate::snapshot::SnapshotError) -> Self {
+        Self::Snapshot(e)
+    }
+}
+
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Input(e) => e.fmt(f),
             Self::NoPendingAction => f.write_str("learn called before act chose an action"),
+            Self::Params(e) => e.fmt(f),
+            #[cfg(feature = "snapshot")]
+            Self::Snapshot(e) => e.fmt(f),
         }
     }
 }
@@ -198,6 +236,9 @@ impl core::error::Error for Error {
         match self {
             Self::Input(e) => Some(e),
             Self::NoPendingAction => None,
+            Self::Params(e) => Some(e),
+            #[cfg(feature = "snapshot")]
+            Self::Snapshot(e) => Some(e),
         }
     }
 }

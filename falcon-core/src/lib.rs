@@ -106,6 +106,9 @@ pub mod network;
 pub mod params;
 pub mod policy;
 pub mod r_falcon;
+#[cfg(feature = "rand_core_06")]
+#[cfg_attr(docsrs, doc(cfg(feature = "rand_core_06")))]
+pub mod rng06;
 pub mod scalar;
 #[cfg(feature = "snapshot")]
 #[cfg_attr(docsrs, doc(cfg(feature = "snapshot")))]
@@ -115,6 +118,11 @@ pub mod td;
 pub use category::Category;
 pub use error::{Channel, Error, InputError, ParamError};
 pub use field::{ActionSet, InputPolicy, Pattern, complement_code, normalize};
+/// The fixed-point scalar (16 integer and 16 fractional bits) of the `fixed` crate, re-exported
+/// so that a firmware project needs no dependency of its own on `fixed`.
+#[cfg(feature = "fixed")]
+#[cfg_attr(docsrs, doc(cfg(feature = "fixed")))]
+pub use fixed::types::I16F16;
 pub use network::{Choice, Falcon, LearnOutcome, Stats, Winner};
 pub use params::{
     CapacityPolicy, ConfidenceParams, Config, Exploration, Params, QReadout, ReactiveParams,

@@ -5,7 +5,7 @@
 //! `predict_actions` followed by `learn` of the same state (the network keeps the state pass
 //! between the two, as the agent does).
 //!
-//! `cargo bench -p host-sim --bench step`. Timings on a shared 2-core machine are noisy; the
+//! `cargo bench -p host-sim --features criterion --bench step`. Timings on a shared 2-core machine are noisy; the
 //! CI budget uses instruction counts instead (`.ci/budget.sh`).
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};

@@ -10,7 +10,6 @@ use falcon_tasks::minefield::{Config as FieldConfig, RewardScheme};
 use host_sim::agents::{AgentKind, ScalarKind};
 use host_sim::cli::{self, FieldArgs, OptionArgs, ProtocolArgs, Reward};
 use host_sim::persist;
-use proptest::prelude::*;
 
 fn protocol(scalar: ScalarKind, capacity: usize, trials: u32) -> ProtocolArgs {
     ProtocolArgs {
@@ -153,20 +152,29 @@ fn every_flip_of_a_given_snapshot_is_refused() {
     );
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2000))]
+/// `cases` random byte strings of up to 2 KiB, each after `prefix`, from a fixed seed.
+fn random_bytes(prefix: &[u8], cases: usize, seed: u64) -> impl Iterator<Item = Vec<u8>> {
+    use rand_core::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg32::seed_from_u64(seed);
+    let prefix = prefix.to_vec();
+    (0..cases).map(move |_| {
+        let len = rng.next_u32() as usize % 2048;
+        let mut bytes = prefix.clone();
+        bytes.extend((0..len).map(|_| rng.next_u32() as u8));
+        bytes
+    })
+}
 
-    #[test]
-    fn random_bytes_are_refused(bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
-        prop_assert!(persist::load_agent(&bytes).is_err());
+#[test]
+fn random_bytes_are_refused() {
+    for bytes in random_bytes(b"", 2000, 1) {
+        assert!(persist::load_agent(&bytes).is_err(), "{bytes:?}");
     }
+}
 
-    #[test]
-    fn random_bytes_after_a_valid_header_are_refused(
-        body in proptest::collection::vec(any::<u8>(), 0..2048),
-    ) {
-        let mut bytes = b"FLCN\x01".to_vec();
-        bytes.extend_from_slice(&body);
-        prop_assert!(persist::load_agent(&bytes).is_err());
+#[test]
+fn random_bytes_after_a_valid_header_are_refused() {
+    for bytes in random_bytes(b"FLCN\x01", 2000, 2) {
+        assert!(persist::load_agent(&bytes).is_err(), "{bytes:?}");
     }
 }

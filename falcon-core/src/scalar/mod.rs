@@ -73,6 +73,12 @@ pub(crate) mod sum;
 // The kernel hooks stay private to the crate (the lint warns of exactly that): a user can
 // neither implement `Scalar` nor call a kernel.
 #[allow(private_bounds)]
+#[diagnostic::on_unimplemented(
+    message = "`{Self}` is not a number type of falcon-core",
+    label = "not a falcon-core scalar",
+    note = "falcon-core computes with `f32`, or with `falcon_core::I16F16` (fixed point) when its \
+            feature `fixed` is on: `falcon-core = {{ version = \"0.1\", features = [\"fixed\"] }}`"
+)]
 pub trait Scalar: Copy + PartialOrd + PartialEq + Debug + Kernel {
     /// The value 0.
     const ZERO: Self;

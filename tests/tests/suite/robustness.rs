@@ -607,7 +607,8 @@ fn a_snapshot_whose_parameters_round_to_invalid_ones_is_refused() {
 /// `f32`'s `sat_div` now saturates at `f32::MAX` as `I16F16`'s always did.
 #[test]
 fn a_loaded_agent_learns_as_it_predicts() {
-    let bytes = include_bytes!("../../fuzz/seeds/snapshot_decode/regression-hint-after-load.bin");
+    let bytes =
+        include_bytes!("../../../fuzz/seeds/snapshot_decode/regression-hint-after-load.bin");
     let mut agent = TdFalcon::<f32, 4, 3, 8>::load(bytes).expect("a valid snapshot");
     let probes: [[f32; 4]; 3] = [[0.0; 4], [1.0; 4], [0.25, 0.75, 0.5, 0.5]];
     let mut rng = Pcg32::seed_from_u64(1);

@@ -13,7 +13,7 @@
 //! | quantity | tolerance | why this size |
 //! |---|---|---|
 //! | choice value T_j (Eq. 1) | [`CHOICE_TOL`] = 1e-5 (the engine's `CHOICE_TOLERANCE`) | a sum of at most 25 terms times a cached inverse denominator 1/(α + \|w\|): relative error ≲ 27u ≈ 1.6e-6, and T ≤ 1. About 6× the bound. Also the near-tie margin: when the reference's two largest choice values are closer than this, a different winner is a documented near-tie. |
-//! | match value m_k (Eq. 3) | [`MATCH_TOL`] = 1e-5 | the core tests \|x ∧ w\| ≥ ρ·\|x\| on sums of at most 18 values: error ≲ 37u ≈ 2.2e-6 relative to \|x\|. A match this close to its vigilance is a near-tie. |
+//! | match value m_k (Eq. 3) | `lockstep::MATCH_TOLERANCE` = 1e-5 (the engine applies it) | the core tests \|x ∧ w\| ≥ ρ·\|x\| on sums of at most 18 values: error ≲ 37u ≈ 2.2e-6 relative to \|x\|. A match this close to its vigilance is a near-tie. |
 //! | Q value, Q_new, reward template | [`Q_TOL`] = 1e-5 | about four roundings per TD update (≈ 2.4e-7), propagated along bootstrapping chains (the cached Q and M are earlier estimates) but damped by α(1 − Q) and αγ; β = 1 learning only copies or takes minima. Measured at most 5e-7 over 3000 minefield trials (all agents, both rewards). 20× that. Two Q values closer than this are a near-tie of the greedy choice. |
 //! | state and action templates | [`TEMPLATE_TOL`] = 0 with β = 1, else [`Q_TOL`] | with fast learning (β = 1) they are minima of inputs and copies of one-hot vectors: exact. With β < 1 every update (1 − β)w + β(x ∧ w) rounds about three times, and the errors add up over the updates of a node. R-FALCON's penalty reward template (r, 1 − r) has 1 − r rounded in `f32` (≤ u): it is a reward template, so [`Q_TOL`] applies. |
 //! | confidence c_j (§8) | [`CONFIDENCE_TOL`] = 1e-4 | one or two roundings per step (decay c − δc every step, reinforce or penalize on some): the error grows like √N·u, worst case N·u. Measured at most 1.7e-6 after 50,000 steps. 1e-4 covers 1,600 steps of worst-case growth. Two eviction candidates this close are a near-tie. |
@@ -25,8 +25,6 @@
 //! the reference's search and names the decisions within these tolerances that lead to the
 //! core's outcome; a mismatch it cannot explain is a discrepancy and fails the suite.
 
-#![allow(dead_code)]
-
 use falcon_core::{Category, Falcon, LearnOutcome, Params, Scalar, StepReport, TdFalcon};
 use falcon_reference::RefNetwork;
 use falcon_reference::lockstep::replay::{self, Search, SearchEnd};
@@ -37,8 +35,6 @@ pub use falcon_reference::lockstep::{Then, widen_nodes, winner_index as winner};
 
 /// Choice values; the near-tie margin of code competition.
 pub const CHOICE_TOL: f64 = lockstep::CHOICE_TOLERANCE;
-/// Match values against vigilances.
-pub const MATCH_TOL: f64 = lockstep::MATCH_TOLERANCE;
 /// Q values, Q_new and reward templates.
 pub const Q_TOL: f64 = lockstep::Q_TOLERANCE;
 /// State and action templates (exact).

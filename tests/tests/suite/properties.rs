@@ -9,9 +9,7 @@
 //! Case counts are small so that the suite stays fast; the streams are short but the parameter
 //! space (vigilance 0 and 1 included) is wide.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use falcon_core::{
     ActionSet, CapacityPolicy, Exploration, Falcon, InputPolicy, LearnOutcome, Next, Params,
     Pattern, RFalcon, TdFalcon, TdRule, Winner,

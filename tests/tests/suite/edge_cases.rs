@@ -1,9 +1,7 @@
 //! Edge cases, on both implementations: capacity 1, vigilance 0 and 1, all-zero and all-one
 //! inputs.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use falcon_core::{
     ActionSet, Falcon, InputPolicy, LearnOutcome, Params, Pattern, TdFalcon, TdRule,
 };

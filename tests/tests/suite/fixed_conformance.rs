@@ -16,9 +16,7 @@
 //! | confidence | (steps + 1)·Δ | at most Δ/2 per update (decay every step, reinforce on resonance) |
 //! | learning outcome | equal, or a near-tie: rare (below 3% of presentations), after which the reference adopts the core's nodes | the search's order and its vigilance tests are knife-edge decisions too |
 
-mod common;
-
-use common::{
+use crate::common::{
     Script, minefield_state, one_hot, ref_params, widen, widen_nodes, widen_scalars as wide, winner,
 };
 use falcon_core::{Falcon, InputPolicy, Params, Pattern, Scalar};

@@ -8,9 +8,7 @@
 //! hold the same number of nodes, and agree on Q values, templates and confidences within the
 //! tolerances of the table in `common/mod.rs`. Near-ties are counted and must stay rare.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use falcon_core::{ActionSet, Params, TdRule};
 use falcon_reference::lockstep::minefield::{self, Agent, Comparison, Spec};
 use falcon_reference::lockstep::{self, replay::SearchEnd};
