@@ -553,6 +553,30 @@ mod tests {
         }
     }
 
+    /// Bounded SARSA at the end of a trial (§6.4): a truncated step bootstraps from Q(s', a')
+    /// for the a' it draws but keeps no a' (the trial is over); a success uses M = 1 and keeps
+    /// none either; the bounded term is (1 − Q(s, a)).
+    #[test]
+    fn bounded_sarsa_at_the_end_of_a_trial() {
+        let mut a = agent(TdRule::BoundedSarsa);
+        let mut rng = Pcg32::seed_from_u64(7);
+        a.act(&S1, ActionSet::all(3), &mut rng).unwrap();
+        let trunc = Next::Truncated {
+            state: &S2,
+            valid: ActionSet::all(3),
+        };
+        let r = a.learn(0.2, trunc, &mut rng).unwrap();
+        // Q = M = Q_0 = 0.5: 0.5 + 0.5·(0.2 + 0.9·0.5 − 0.5)·(1 − 0.5) = 0.5375.
+        assert!((r.q_new - 0.5375).abs() < 1e-6, "{r:?}");
+        assert_eq!(a.next_action(), None);
+        a.end_trial();
+        a.act(&S2, ActionSet::all(3), &mut rng).unwrap();
+        let r = a.learn(1.0, Next::Success, &mut rng).unwrap();
+        let want = r.q + 0.5 * (1.0 + 0.9 - r.q) * (1.0 - r.q);
+        assert!((r.q_new - want).abs() < 1e-6, "{r:?}");
+        assert_eq!(a.next_action(), None);
+    }
+
     /// The value query the agent keeps across steps (updated for the changed node only) is
     /// the one a fresh query computes, on a full network whose capacity policy rewrites nodes,
     /// for the default contribution vector (the value-query pass's common case) and for
