@@ -98,6 +98,47 @@ fn check_value(
     }
 }
 
+/// The values of one input field as the agents and [`Pattern::new`] take them: an array
+/// `[f32; N]`, whose length the compiler checks against the field's width `N`, or a slice
+/// `[f32]` (a sensor buffer, say), whose length is checked when it is used
+/// ([`InputError::WrongLength`]).
+///
+/// ```compile_fail
+/// use falcon_core::{ActionSet, Params, TdFalcon};
+/// let agent = TdFalcon::<f32, 4, 2, 8>::new(&Params::delayed_reward().check().unwrap());
+/// let mut rng = rand_pcg::Pcg32::new(1, 1);
+/// // Three values for a four-value state: does not compile.
+/// agent.act_greedy(&[0.5, 0.5, 0.5], ActionSet::all(2), &mut rng);
+/// ```
+///
+/// ```
+/// use falcon_core::{ActionSet, Error, InputError, Params, TdFalcon};
+/// let agent = TdFalcon::<f32, 4, 2, 8>::new(&Params::delayed_reward().check().unwrap());
+/// let mut rng = rand_pcg::Pcg32::new(1, 1);
+/// let buffer = [0.5f32; 3];
+/// let slice: &[f32] = &buffer; // a slice is checked at run time
+/// let err = agent.act_greedy(slice, ActionSet::all(2), &mut rng).unwrap_err();
+/// assert!(matches!(err, Error::Input(InputError::WrongLength { expected: 4, found: 3, .. })));
+/// ```
+pub trait FieldValues<const N: usize> {
+    /// The values.
+    fn values(&self) -> &[f32];
+}
+
+impl<const N: usize> FieldValues<N> for [f32; N] {
+    #[inline]
+    fn values(&self) -> &[f32] {
+        self
+    }
+}
+
+impl<const N: usize> FieldValues<N> for [f32] {
+    #[inline]
+    fn values(&self) -> &[f32] {
+        self
+    }
+}
+
 /// Validates a channel's values and converts them to the network's scalar.
 #[inline(always)]
 pub(crate) fn load<S: Scalar, const N: usize>(
@@ -270,15 +311,15 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize> Pattern<S, STATE, ACTIO
     /// assert!(bad.is_err());
     /// ```
     pub fn new(
-        state: &[f32],
-        action: &[f32],
-        reward: &[f32],
+        state: &(impl FieldValues<STATE> + ?Sized),
+        action: &(impl FieldValues<ACTION> + ?Sized),
+        reward: &(impl FieldValues<2> + ?Sized),
         policy: InputPolicy,
     ) -> Result<Self, InputError> {
         Ok(Self {
-            state: load(state, Channel::State, policy)?,
-            action: load(action, Channel::Action, policy)?,
-            reward: load(reward, Channel::Reward, policy)?,
+            state: load(state.values(), Channel::State, policy)?,
+            action: load(action.values(), Channel::Action, policy)?,
+            reward: load(reward.values(), Channel::Reward, policy)?,
         })
     }
 

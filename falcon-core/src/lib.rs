@@ -117,7 +117,7 @@ pub mod td;
 
 pub use category::Category;
 pub use error::{Channel, Error, InputError, ParamError};
-pub use field::{ActionSet, InputPolicy, Pattern, complement_code, normalize};
+pub use field::{ActionSet, FieldValues, InputPolicy, Pattern, complement_code, normalize};
 /// The fixed-point scalar (16 integer and 16 fractional bits) of the `fixed` crate, re-exported
 /// so that a firmware project needs no dependency of its own on `fixed`.
 #[cfg(feature = "fixed")]
@@ -138,4 +138,10 @@ pub use snapshot::{Snapshot, SnapshotError, SnapshotInfo, SnapshotKind};
 #[cfg(doctest)]
 #[doc = include_str!("../../README.md")]
 struct ReadmeDoctests;
+
+/// The guide to using the crate on a task of one's own (`docs/guide.md`), compiled and run as a
+/// doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/guide.md")]
+struct GuideDoctests;
 pub use td::{Next, StepReport, TdFalcon, TdStats};

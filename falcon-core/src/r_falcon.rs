@@ -19,7 +19,7 @@
 use rand_core::Rng;
 
 use crate::error::{Channel, Error, InputError};
-use crate::field::{self, ActionSet, InputPolicy, Pattern};
+use crate::field::{self, ActionSet, FieldValues, InputPolicy, Pattern};
 use crate::network::{Choice, Falcon, LearnOutcome, Winner};
 use crate::params::{Config, ReactiveParams};
 use crate::policy;
@@ -143,8 +143,8 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// The winner of the state's competition (§5: the state with the motor field at all ones
     /// and the feedback field at (1, 0)) and its choice value, whose action template
     /// [`RFalcon::act`] reads; no side effect.
-    pub fn winner(&self, state: &[f32]) -> Result<Choice<S>, Error> {
-        let state = field::load::<S, STATE>(state, Channel::State, self.input_policy)?;
+    pub fn winner(&self, state: &(impl FieldValues<STATE> + ?Sized)) -> Result<Choice<S>, Error> {
+        let state = field::load::<S, STATE>(state.values(), Channel::State, self.input_policy)?;
         Ok(self.net.net.predict(&Self::query(state), &self.gamma, None))
     }
 
@@ -160,11 +160,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// Senses `state` and chooses an action among `valid` (§5, Eq. 5 and the fallback).
     pub fn act<R: Rng + ?Sized>(
         &mut self,
-        state: &[f32],
+        state: &(impl FieldValues<STATE> + ?Sized),
         valid: ActionSet,
         rng: &mut R,
     ) -> Result<usize, Error> {
-        let state = field::load::<S, STATE>(state, Channel::State, self.input_policy)?;
+        let state = field::load::<S, STATE>(state.values(), Channel::State, self.input_policy)?;
         let valid = valid.check(ACTION)?;
         let choice = self.net.predict(&Self::query(state), &self.gamma);
         let template = match choice.winner {

@@ -26,7 +26,7 @@ use rand_core::Rng;
 use super::rule::{self as td, TdUpdate};
 use super::step_cache::StepCache;
 use crate::error::{Channel, Error, InputError};
-use crate::field::{self, ActionSet, InputPolicy, Pattern};
+use crate::field::{self, ActionSet, FieldValues, InputPolicy, Pattern};
 use crate::network::{Choice, Falcon, LearnOutcome, Winner};
 use crate::params::{Config, Exploration, QReadout, SarsaMode, TdRule};
 use crate::policy::{self, EpsilonSchedule};
@@ -236,10 +236,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// Q(state, a) for every action in `valid` (`None` for the others), as §6.2 predicts them.
     pub fn q_values(
         &self,
-        state: &[f32],
+        state: &(impl FieldValues<STATE> + ?Sized),
         valid: ActionSet,
     ) -> Result<[Option<f32>; ACTION], Error> {
-        let state = self.load_state(state)?;
+        let state = self.load_state(state.values())?;
         let valid = valid.check(ACTION)?;
         Ok(self
             .q_of(&self.choices(&state, valid))
@@ -250,10 +250,10 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// the others), from which [`TdFalcon::q_values`] reads Q; no side effect.
     pub fn winners(
         &self,
-        state: &[f32],
+        state: &(impl FieldValues<STATE> + ?Sized),
         valid: ActionSet,
     ) -> Result<[Option<Choice<S>>; ACTION], Error> {
-        let state = self.load_state(state)?;
+        let state = self.load_state(state.values())?;
         Ok(self.choices(&state, valid.check(ACTION)?))
     }
 
@@ -262,11 +262,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// [`TdFalcon::learn`].
     pub fn act<R: Rng + ?Sized>(
         &mut self,
-        state: &[f32],
+        state: &(impl FieldValues<STATE> + ?Sized),
         valid: ActionSet,
         rng: &mut R,
     ) -> Result<usize, Error> {
-        let state = self.load_state(state)?;
+        let state = self.load_state(state.values())?;
         let valid = valid.check(ACTION)?;
         let choices = self.query(&state, valid, false);
         let q = self.q_of(&choices);
@@ -296,11 +296,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
     /// effect: for evaluating a trained network.
     pub fn act_greedy<R: Rng + ?Sized>(
         &self,
-        state: &[f32],
+        state: &(impl FieldValues<STATE> + ?Sized),
         valid: ActionSet,
         rng: &mut R,
     ) -> Result<usize, Error> {
-        let state = self.load_state(state)?;
+        let state = self.load_state(state.values())?;
         let q = self.q_of(&self.choices(&state, valid.check(ACTION)?));
         policy::greedy(&q, rng).ok_or(Error::Input(InputError::InvalidActionSet))
     }

@@ -503,7 +503,7 @@ fn overwrite_keeps_the_confidence_in_both() {
     // Same state, another action: node 0 wins, matches the state perfectly, fails the action.
     let x = falcon_core::Pattern::<f32, 4, 5>::new(
         &s,
-        &one_hot(5, 1),
+        one_hot(5, 1).as_slice(),
         &[0.9, 0.1],
         falcon_core::InputPolicy::Reject,
     )
