@@ -4,6 +4,8 @@
 //!
 //! - [`minefield`]: the minefield navigation task of Tan, Lu & Xiao (2008), the paper's
 //!   benchmark (`docs/algorithm.md` §7).
+//! - [`corridor`]: a ten-cell corridor with the reward at one end, the smallest delayed-reward
+//!   task (two state values, two actions), to compare learners' arithmetic on.
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs, missing_debug_implementations)]
@@ -11,4 +13,5 @@
 #[cfg(test)]
 extern crate std;
 
+pub mod corridor;
 pub mod minefield;
