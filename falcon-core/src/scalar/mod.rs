@@ -41,13 +41,34 @@
 //! | inverse denominator | ≤ Δ/2 | one rounded division |
 //! | choice value T | ≤ (Σ_k γ_k·|x_k| + Σ_{k: γ_k > 0} (1 + γ_k))·Δ/2 ≈ 5·10⁻⁵ for the minefield (so 2·10⁻⁴ leaves room) | per channel γ·(o·(1/d)): the overlap multiplies the inverse's error, and both products round |
 //! | match test | exact comparison of |x ∧ w| with ρ·|x| (product rounded by ≤ Δ/2) | |
-//! | Q_new of one TD update | ≤ 2Δ ≈ 3·10⁻⁵ | three rounded products |
+//! | Q_new of one TD update | ≤ 2Δ ≈ 3·10⁻⁵ (measured 1.24Δ); +0.13Δ on average, +0.22Δ for Q, M < 0.1 | three rounded products; α·TD with α = 0.5 is a tie for every odd TD, rounded up (see below) |
 //! | confidences | ≤ Δ/2 per update; a decay step c·δ below Δ/2 rounds to 0 | |
 //!
 //! What it means for decisions: two choice values closer than about 2·10⁻⁴ may be ranked
 //! differently than in `f32`; an exact tie (identical templates) stays an exact tie. Learning
 //! trajectories therefore diverge from `f32` after the first such near-tie, but the statistics
-//! of learning are the same (the host simulator's `--scalar fixed` measures it).
+//! of learning are the same where the values that decide lie well above Δ (the minefield: the
+//! host simulator's `--scalar fixed` measures it).
+//!
+//! ## Values near zero
+//!
+//! The resolution is absolute, and learned values can sink: with β = 1 a node keeps the lowest
+//! value it has learned, and a node that bootstraps from itself loses the factor
+//! 1 − α(1 − γ)(1 − Q) per update. In `I16F16` they stop where the TD step rounds to zero: a
+//! node that bootstraps from itself at 14Δ ≈ 2.1·10⁻⁴, a move onto a failure (M = 0) at 1Δ, a
+//! move that bootstraps from a value kΔ at (k + 1)Δ for k ≤ 4 (`f32` stops the same way, at 14
+//! units of 2⁻¹⁴⁹). The bootstrapped errors add up along chains to about 5Δ before the first
+//! near-tie, so `I16F16` decides as `f32` does only between Q values more than a few Δ apart
+//! (10Δ ≈ 1.5·10⁻⁴ to be safe); values below that may be an exact tie in `I16F16`, broken at
+//! random, and ordered in `f32` down to 10⁻⁴⁴. A task whose greedy policy rests on such values
+//! plays it at random in fixed point: the ten-cell corridor (`falcon_tasks::corridor`) at the
+//! preset state vigilance 0.2, where `f32` plays it well only until its own values reach its
+//! floor, some 1,300 trials later. `docs/fixed-point.md` has the numbers.
+//!
+//! The upward bias of the TD chain is part of the contract: it keeps a value bootstrapped from
+//! the failure floor one unit above it, which is how the minefield agent tells a hopeless move
+//! from a mine. An unbiased update (exact, rounded once) dropped BQ-FALCON's fixed-point success
+//! on the minefield from 96.2% to 49.3%.
 
 use core::fmt::Debug;
 

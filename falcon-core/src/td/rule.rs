@@ -119,6 +119,69 @@ mod tests {
         assert!(close(u.q_new, 0.3 * (1.0 - 0.7)) && !u.clamped);
     }
 
+    /// What the fixed-point bounded rule does near 0, where its products round to whole units
+    /// Δ = 2⁻¹⁶ (`docs/fixed-point.md`). Exact arithmetic would let these values sink forever,
+    /// a mine's value (r = 0, M = 0) faster than a move that bootstraps from it (M = its value);
+    /// `I16F16` stops them where the step rounds to zero, and the order the minefield's
+    /// fixed-point agent avoids mines by comes from where: a move onto a mine stands at 1Δ and a
+    /// move that bootstraps from 1Δ at 2Δ, one unit above its source, because the chain rounds
+    /// the halving α·TD = −Δ/2 up to 0. An update computed exactly and rounded once would put
+    /// it at 1Δ (the exact value is 1.45Δ), tied with the mine, and BQ-FALCON's fixed-point
+    /// success on the minefield fell from 96% to 49% when that was tried. A value that
+    /// bootstraps from itself stops at 14Δ: the corridor's values stand still there.
+    #[cfg(feature = "fixed")]
+    #[test]
+    fn fixed_point_values_stop_sinking_in_a_ladder_near_zero() {
+        use fixed::types::I16F16;
+        let (alpha, discount) = (I16F16::from_f32(0.5), I16F16::from_f32(0.9));
+        let bq = |q: i32, r: i32, m: i32| {
+            let (q, r, m) = (
+                I16F16::from_bits(q),
+                I16F16::from_bits(r),
+                I16F16::from_bits(m),
+            );
+            update(TdRule::BoundedQLearning, q, r, m, alpha, discount)
+                .q_new
+                .to_bits()
+        };
+        // Repeats an update until it stops changing the value, from 0.5.
+        let settle = |m: &dyn Fn(i32) -> i32| {
+            let mut q = 1 << 15;
+            for _ in 0..10_000 {
+                let next = bq(q, 0, m(q));
+                if next == q {
+                    return q;
+                }
+                q = next;
+            }
+            panic!("no fixed point");
+        };
+        // A move onto a mine: halved (rounded up) down to 1Δ, and no further.
+        assert_eq!(settle(&|_| 0), 1);
+        // A move that bootstraps from a value kΔ stops one unit above it for k ≤ 4, level with
+        // it from 5 to 14, below it from 15 on.
+        for (k, stop) in [
+            (1, 2),
+            (2, 3),
+            (3, 4),
+            (4, 5),
+            (5, 5),
+            (14, 14),
+            (15, 14),
+            (20, 19),
+        ] {
+            assert_eq!(settle(&|_| k), stop, "M = {k}Δ");
+        }
+        // A value that bootstraps from itself stops at 14Δ.
+        assert_eq!(settle(&|q| q), 14);
+        // f32 stops the same way, at 14 units of its smallest subnormal.
+        let mut q = 0.5f32;
+        for _ in 0..4000 {
+            q = update(TdRule::BoundedQLearning, q, 0.0, q, 0.5, 0.9).q_new;
+        }
+        assert_eq!(q, 14.0 * f32::from_bits(1));
+    }
+
     #[test]
     fn readouts() {
         let w = [0.2f32, 0.3];
