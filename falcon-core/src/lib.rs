@@ -10,8 +10,9 @@
 //!
 //! - [`scalar`]: the number type, [`Scalar`] (`f32`; `I16F16` with the `fixed` feature), with
 //!   its precision contract. The summation kernels behind it are private to the crate.
-//! - [`field`]: the three input fields (state, action, reward), the validation boundary, complement
-//!   coding, [`ActionSet`].
+//! - [`field`]: the three input fields (state, action, reward), the validation boundary
+//!   ([`FieldValues`]: an array, checked by the compiler, or a slice), complement coding,
+//!   [`ActionSet`].
 //! - [`category`]: a committed category node, its three templates and its confidence.
 //! - [`network`]: [`Falcon`], the network: choice and competition (§3), the learning search
 //!   with match tracking, template learning and node creation (§4), confidence and the capacity
@@ -25,8 +26,10 @@
 //!   (§6.3).
 //! - [`params`]: [`Params`] with the Table II presets, validated once into a [`Config`].
 //! - [`error`]: small typed errors.
-//! - `snapshot` (feature `serde`): save and load networks and agents as checked, CRC-guarded
-//!   postcard bytes.
+//! - `snapshot` (feature `snapshot`): save and load networks and agents as checked,
+//!   CRC-guarded postcard bytes, and read a snapshot of any shape (`snapshot::contents`).
+//! - `rng06` (feature `rand_core_06`): a `rand_core` 0.6 generator (a HAL's) as the `rand_core`
+//!   0.10 generator the agents take.
 //!
 //! ## A TD-FALCON agent in a loop
 //!
