@@ -242,3 +242,72 @@ impl core::error::Error for Error {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use core::error::Error as _;
+    use std::string::ToString;
+
+    use super::*;
+
+    /// Every message says what was wrong and where: the index is named as an index.
+    #[test]
+    fn messages_name_the_value_at_fault() {
+        let text = |e: InputError| e.to_string();
+        assert_eq!(
+            text(InputError::NonFinite {
+                channel: Channel::State,
+                index: 3
+            }),
+            "the state value at index 3 is not finite"
+        );
+        assert_eq!(
+            text(InputError::OutOfRange {
+                channel: Channel::Reward,
+                index: 0
+            }),
+            "the reward value at index 0 is outside [0, 1]"
+        );
+        assert_eq!(
+            text(InputError::WrongLength {
+                channel: Channel::Action,
+                expected: 5,
+                found: 4
+            }),
+            "action has 4 values, the network takes 5"
+        );
+        assert_eq!(
+            text(InputError::InvalidAction { action: 7 }),
+            "action 7 does not exist"
+        );
+        assert!(text(InputError::InvalidActionSet).contains("empty"));
+    }
+
+    /// The crate's error shows and chains what it wraps.
+    #[test]
+    fn error_wraps_every_kind() {
+        let input = InputError::InvalidAction { action: 2 };
+        let e = Error::from(input);
+        assert_eq!(e, Error::Input(input));
+        assert_eq!(e.to_string(), input.to_string());
+        assert_eq!(e.source().map(ToString::to_string), Some(input.to_string()));
+        let p = ParamError::TemperatureNotPositive { value: -1.0 };
+        let e = Error::from(p);
+        assert_eq!(e, Error::Params(p));
+        assert_eq!(e.to_string(), "softmax temperature must be > 0, but is -1");
+        assert_eq!(e.source().map(ToString::to_string), Some(p.to_string()));
+        let e = Error::NoPendingAction;
+        assert_eq!(e.to_string(), "learn called before act chose an action");
+        assert!(e.source().is_none());
+    }
+
+    #[cfg(feature = "snapshot")]
+    #[test]
+    fn snapshot_errors_convert() {
+        let s = crate::snapshot::SnapshotError::BadMagic;
+        let e = Error::from(s);
+        assert_eq!(e, Error::Snapshot(s));
+        assert_eq!(e.to_string(), s.to_string());
+        assert_eq!(e.source().map(ToString::to_string), Some(s.to_string()));
+    }
+}

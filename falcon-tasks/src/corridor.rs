@@ -329,6 +329,8 @@ pub fn state_of(cell: u8) -> [f32; STATE_DIM] {
 
 #[cfg(test)]
 mod tests {
+    use std::string::ToString;
+
     use super::*;
 
     #[test]
@@ -446,6 +448,48 @@ mod tests {
         let s = env.step(RIGHT).unwrap();
         assert_eq!(s.outcome, Some(Outcome::Goal));
         assert!(s.terminated && !s.truncated && s.reward == 1.0);
+    }
+
+    /// The environment's own record of the trial: running, then how it ended.
+    #[test]
+    fn the_environment_records_how_the_trial_ended() {
+        let mut env = Corridor::new(0);
+        env.reset_to(8).unwrap();
+        assert_eq!((env.outcome(), env.is_done()), (None, false));
+        env.step(RIGHT).unwrap();
+        assert_eq!((env.outcome(), env.is_done()), (Some(Outcome::Goal), true));
+        env.reset_to(0).unwrap();
+        assert_eq!((env.outcome(), env.is_done()), (None, false));
+        for i in 0..MAX_STEPS {
+            env.step(if i % 2 == 0 { RIGHT } else { LEFT }).unwrap();
+        }
+        assert_eq!(
+            (env.outcome(), env.is_done()),
+            (Some(Outcome::Timeout), true)
+        );
+    }
+
+    /// An action index past the actions is never valid, whatever bits a caller's observation
+    /// holds; the errors say what was refused.
+    #[test]
+    fn validity_and_messages() {
+        let obs = Observation {
+            state: [0.5, 0.5],
+            valid: 0xFF,
+        };
+        assert!(obs.is_valid(RIGHT) && !obs.is_valid(ACTIONS) && !obs.is_valid(7));
+        assert_eq!(
+            StepError::InvalidAction.to_string(),
+            "action is out of range"
+        );
+        assert_eq!(
+            StepError::EpisodeOver.to_string(),
+            "the trial is over; reset the environment"
+        );
+        assert_eq!(
+            NotAStartCell(9).to_string(),
+            "cell 9 is not a start cell (0..=8)"
+        );
     }
 
     #[test]

@@ -5,7 +5,7 @@
 //! load), the same a device writes to flash. This module adds files and what the commands do:
 //!
 //! - [`save_file`] writes a snapshot through a temporary file and a rename
-//!   ([`crate::report::write_atomic`]), so a failed save never destroys an existing snapshot;
+//!   ([`crate::file::write_atomic`]), so a failed save never destroys an existing snapshot;
 //! - [`load_agent`] reads a snapshot of any scalar and capacity of the simulator's menu
 //!   ([`crate::agents::CAPACITIES`]): it dispatches on what the file records, and gives the
 //!   agent as the wrapper `run` trains ([`FalconAgent`]);

@@ -21,6 +21,7 @@ use serde_json::{Value, json};
 
 use crate::error::Error;
 use crate::experiment::{BlockSummary, Experiment, RunResult};
+pub use crate::file::{is_special, write_atomic};
 use crate::options::Reward;
 use crate::plot::{Chart, Point, Series};
 
@@ -205,18 +206,6 @@ pub fn to_csv(blocks: &[BlockSummary]) -> String {
     out
 }
 
-/// Writes `contents` to `path` through a temporary file and a rename, so a failed write never
-/// leaves a half-written file in place.
-pub fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
-    }
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    std::fs::write(&tmp, contents)?;
-    std::fs::rename(&tmp, path)
-}
-
 /// [`write_atomic`], failing with an error that names the file.
 pub fn write_file(path: &Path, contents: &[u8]) -> Result<(), Error> {
     write_atomic(path, contents)
@@ -228,6 +217,11 @@ pub fn write_file(path: &Path, contents: &[u8]) -> Result<(), Error> {
 /// added, is removed again; an existing `path` is left as it is).
 pub fn check_writable(path: &Path) -> Result<(), Error> {
     let fail = |e: io::Error| Error::run(format!("cannot write {}: {e}", path.display()));
+    // A device or a pipe is written in place; opening it to probe would consume a pipe's
+    // reader, so it is left to the write, whose error names it.
+    if is_special(path) {
+        return Ok(());
+    }
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         if let Some(file) = dir.ancestors().find(|a| a.is_file()) {
             return Err(Error::run(format!(

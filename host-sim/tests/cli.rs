@@ -367,3 +367,33 @@ fn inspect_describes_a_snapshot_of_any_shape_and_eval_says_what_it_needs() {
     assert!(err.contains("2 state values and 2 actions"), "{err}");
     assert!(err.contains("inspect describes"), "{err}");
 }
+
+/// A named pipe (or a device such as `/dev/null`) is written in place: renaming a temporary
+/// file over it, as a file is written, would replace it with a regular file.
+#[cfg(unix)]
+#[test]
+fn a_pipe_is_written_in_place_and_stays_a_pipe() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = scratch("pipe");
+    let fifo = dir.join("blocks.json");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = fifo.clone();
+    std::thread::spawn(move || {
+        let _ = tx.send(std::fs::read(&reader));
+    });
+    let out = host_sim(&[&SHORT[..], &["1", "--json", fifo.to_str().unwrap()]].concat());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let got = rx
+        .recv_timeout(std::time::Duration::from_secs(30))
+        .expect("the JSON went through the pipe")
+        .unwrap();
+    let doc: serde_json::Value = serde_json::from_slice(&got).expect("the pipe carried the JSON");
+    assert_eq!(doc["blocks"].as_array().map(Vec::len), Some(2));
+    let kind = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+    assert!(kind.is_fifo(), "the pipe was replaced: {kind:?}");
+}

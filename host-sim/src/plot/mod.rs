@@ -261,6 +261,9 @@ impl Chart {
             Format::Svg => self.to_svg().into_bytes(),
             Format::Png => self.to_png()?,
         };
+        if crate::file::is_special(path) {
+            return std::fs::write(path, &bytes).map_err(|e| PlotError::Io(path.to_path_buf(), e));
+        }
         let Some(name) = path.file_name() else {
             return Err(PlotError::UnsupportedExtension(path.to_path_buf()));
         };

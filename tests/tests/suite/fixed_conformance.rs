@@ -61,9 +61,13 @@ fn stream(seed: u64, presentations: u64) -> Tally {
         let sonar: Vec<f32> = (0..5).map(|_| grid(&mut script)).collect();
         let s = minefield_state(&sonar, 8, script.below(8));
         for a in 0..5 {
-            let x =
-                Pattern::<I16F16, 18, 5>::new(s.as_slice(), one_hot(5, a).as_slice(), &[1.0, 1.0], InputPolicy::Reject)
-                    .expect("valid inputs");
+            let x = Pattern::<I16F16, 18, 5>::new(
+                s.as_slice(),
+                one_hot(5, a).as_slice(),
+                &[1.0, 1.0],
+                InputPolicy::Reject,
+            )
+            .expect("valid inputs");
             let c = core.predict(&x, &gamma.map(I16F16::from_f32));
             let (w, t) =
                 reference.predict(&widen(&s), &widen(&one_hot(5, a)), &[1.0, 1.0], wide_gamma);
@@ -89,9 +93,13 @@ fn stream(seed: u64, presentations: u64) -> Tally {
         }
         let q = grid(&mut script);
         let a = script.below(5);
-        let x =
-            Pattern::<I16F16, 18, 5>::new(s.as_slice(), one_hot(5, a).as_slice(), &[q, 1.0 - q], InputPolicy::Reject)
-                .expect("valid inputs");
+        let x = Pattern::<I16F16, 18, 5>::new(
+            s.as_slice(),
+            one_hot(5, a).as_slice(),
+            &[q, 1.0 - q],
+            InputPolicy::Reject,
+        )
+        .expect("valid inputs");
         let out = core.learn(&x, &gamma.map(I16F16::from_f32));
         let r = reference.learn(
             &widen(&s),

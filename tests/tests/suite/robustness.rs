@@ -168,7 +168,9 @@ fn td_contract<S: Scalar>(policy: InputPolicy, rule: TdRule) {
     // Wrong lengths.
     for s in wrong_lengths() {
         let e = Error::Input(length_error(s.len()));
-        td_rejects(&mut agent, e, |a| a.act(s.as_slice(), all, &mut rng).map(|_| ()));
+        td_rejects(&mut agent, e, |a| {
+            a.act(s.as_slice(), all, &mut rng).map(|_| ())
+        });
         td_rejects(&mut agent, e, |a| a.q_values(s.as_slice(), all).map(|_| ()));
         let next = Next::Continue {
             state: &s,
@@ -319,7 +321,9 @@ fn reactive_contract<S: Scalar>(policy: InputPolicy) {
     }
     for s in wrong_lengths() {
         let e = Error::Input(length_error(s.len()));
-        reactive_rejects(&mut agent, e, |a| a.act(s.as_slice(), all, &mut rng).map(|_| ()));
+        reactive_rejects(&mut agent, e, |a| {
+            a.act(s.as_slice(), all, &mut rng).map(|_| ())
+        });
     }
     for valid in bad_sets() {
         let e = Error::Input(InputError::InvalidActionSet);
