@@ -29,3 +29,38 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
 pub fn is_special(path: &Path) -> bool {
     std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A file goes through a temporary file, in a folder made if needed, and none is left; a
+    /// device counts as special.
+    #[test]
+    fn files_are_renamed_into_place_and_devices_written_in_place() {
+        let dir = std::env::temp_dir().join(format!("host-sim-file-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let path = dir.join("new").join("out.json");
+        write_atomic(&path, b"{}").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"{}");
+        write_atomic(&path, b"[]").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"[]");
+        let names: Vec<_> = std::fs::read_dir(dir.join("new"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["out.json"], "no temporary file left");
+        assert!(!is_special(&path) && !is_special(&dir) && !is_special(&dir.join("missing")));
+        std::fs::remove_dir_all(&dir).unwrap();
+        // (Writing to a device is tested with a named pipe, in tests/cli.rs: a failing test must
+        // not replace the machine's /dev/null.)
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::FileTypeExt;
+            let null = Path::new("/dev/null");
+            if std::fs::metadata(null).is_ok_and(|m| m.file_type().is_char_device()) {
+                assert!(is_special(null));
+            }
+        }
+    }
+}

@@ -17,7 +17,7 @@
 //! - [`baselines`]: BP-Q, direct NDP and tabular Q-learning behind the same trait;
 //! - [`experiment`]: the protocol (independent seeded runs in parallel, 200-trial blocks);
 //! - [`report`]: the block table, JSON and CSV documents, learning-curve charts;
-//! - [`file`]: files written atomically, devices and pipes in place;
+//! - [`mod@file`]: files written atomically, devices and pipes in place;
 //! - [`persist`]: snapshot files of trained agents, greedy evaluation, their description;
 //! - [`sweep`]: the rows and table of the capacity sweep;
 //! - [`mod@bench`]: the core's step against the `f64` reference (`falcon-reference`) and a
