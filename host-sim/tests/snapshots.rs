@@ -178,3 +178,56 @@ fn random_bytes_after_a_valid_header_are_refused() {
         assert!(persist::load_agent(&bytes).is_err(), "{bytes:?}");
     }
 }
+
+/// `inspect` reads a node of the minefield's shape as its sonar boxes, its target bearing and
+/// its move, and counts it in the confidence histogram: checked against a node learned from one
+/// known state.
+#[test]
+fn a_minefield_node_reads_as_its_rule() {
+    use falcon_core::{ActionSet, Next, Params, Snapshot, TdFalcon};
+    use rand_core::SeedableRng;
+
+    let sonars = [0.2f32, 0.4, 0.6, 0.8, 1.0];
+    let mut state = [0.0f32; 18];
+    for (i, s) in sonars.iter().enumerate() {
+        state[i] = *s;
+        state[5 + i] = 1.0 - s;
+    }
+    state[10 + 2] = 1.0; // the target to the right
+    let mut agent = TdFalcon::<f32, 18, 5, 16>::new(&Params::delayed_reward().check().unwrap());
+    let mut rng = rand_pcg::Pcg32::seed_from_u64(4);
+    let action = agent
+        .act(&state, ActionSet::from_mask(0b01000), &mut rng)
+        .unwrap();
+    assert_eq!(action, 3, "the only valid move");
+    agent.learn(1.0, Next::Success, &mut rng).unwrap();
+    let mut buf = vec![0; agent.snapshot_len()];
+    let bytes = agent.save(&mut buf).unwrap().to_vec();
+    let contents = snapshot::contents(&bytes).unwrap();
+    let text = persist::describe(&PathBuf::from("net.bin"), &contents, None);
+    assert!(
+        text.contains(
+            "#0    IF sonar [0.20,0.20] [0.40,0.40] [0.60,0.60] [0.80,0.80] [1.00,1.00] AND \
+             target right THEN move front-right, Q in ["
+        ),
+        "{text}"
+    );
+    // One node: its bin holds 1 and the longest bar, 40 marks; every other bin is empty.
+    let bars: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("confidence histogram"))
+        .skip(1)
+        .take(10)
+        .collect();
+    let full: Vec<&&str> = bars.iter().filter(|l| l.contains('#')).collect();
+    assert_eq!(full.len(), 1, "{text}");
+    assert!(
+        full[0].ends_with(&format!(" 1 {}", "#".repeat(40))),
+        "{text}"
+    );
+    assert_eq!(
+        bars.iter().filter(|l| l.ends_with(" 0 ")).count(),
+        9,
+        "{text}"
+    );
+}
