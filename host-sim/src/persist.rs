@@ -470,10 +470,15 @@ fn action_text(action: &[f32], names: &[&str]) -> String {
     let name = |a: usize| {
         names
             .get(a)
-            .map_or_else(|| format!("action {a}"), |n| format!("move {n}"))
+            .map_or_else(|| format!("action {a}"), |n| (*n).to_string())
     };
     if ones.len() == 1 && zeros.len() + 1 == action.len() {
-        name(ones[0])
+        let a = ones[0];
+        if a < names.len() {
+            format!("move {}", name(a))
+        } else {
+            name(a)
+        }
     } else if zeros.len() == 1 && ones.len() + 1 == action.len() {
         format!("not {}", name(zeros[0]))
     } else {
@@ -487,6 +492,31 @@ mod tests {
     use falcon_core::TdFalcon;
 
     use super::*;
+
+    /// A one-hot action is a move, all ones but one a "not", anything else the vector; actions
+    /// without names are numbered.
+    #[test]
+    fn action_templates_read_as_moves() {
+        assert_eq!(
+            action_text(&[0.0, 0.0, 1.0, 0.0, 0.0], &MOVES),
+            "move front"
+        );
+        assert_eq!(action_text(&[1.0, 1.0, 0.0, 1.0, 1.0], &MOVES), "not front");
+        assert_eq!(action_text(&[0.0, 1.0], &[]), "action 1");
+        assert_eq!(action_text(&[0.0, 1.0, 1.0], &[]), "not action 0");
+        assert_eq!(
+            action_text(&[1.0, 1.0, 0.0, 0.5, 1.0], &MOVES),
+            "action [1.00 1.00 0.00 0.50 1.00]"
+        );
+        assert_eq!(
+            action_text(&[1.0, 0.5, 0.0, 0.0, 0.0], &MOVES),
+            "action [1.00 0.50 0.00 0.00 0.00]"
+        );
+        assert_eq!(
+            action_text(&[1.0, 0.0, 0.0, 0.0, 0.0, 1.0], &MOVES),
+            "action [1.00 0.00 0.00 0.00 0.00 1.00]"
+        );
+    }
     use falcon_core::Snapshot;
 
     /// A snapshot whose capacity is not on the menu loads at the smallest capacity of the menu

@@ -602,6 +602,12 @@ mod tests {
         let missing = dir.join("no-such-folder").join("chart.svg");
         let err = chart.write(&missing).unwrap_err();
         assert!(matches!(err, PlotError::Io(..)), "{err}");
+        assert!(
+            std::error::Error::source(&err).is_some(),
+            "the I/O error is its source"
+        );
+        let bad = chart.write(&dir.join("chart.txt")).unwrap_err();
+        assert!(std::error::Error::source(&bad).is_none());
         assert!(err.to_string().contains(missing.to_str().unwrap()), "{err}");
         for (path, ok) in [
             ("a.SVG", true),
