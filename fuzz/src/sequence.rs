@@ -174,7 +174,7 @@ pub fn run_td<S: Scalar, const CAP: usize>(config: &Config, seed: u64, ops: &[Td
             TdOp::Observe(state, valid) => {
                 let s = state.slice();
                 let expected = act_error(&s, valid.0, policy);
-                match agent.q_values(&s, valid.0) {
+                match agent.q_values(s.as_slice(), valid.0) {
                     Ok(q) => {
                         assert_eq!(expected, None);
                         for (a, q) in q.iter().enumerate() {
@@ -195,7 +195,7 @@ pub fn run_td<S: Scalar, const CAP: usize>(config: &Config, seed: u64, ops: &[Td
             TdOp::ActGreedy(state, valid) => {
                 let s = state.slice();
                 let expected = act_error(&s, valid.0, policy);
-                match agent.act_greedy(&s, valid.0, &mut rng) {
+                match agent.act_greedy(s.as_slice(), valid.0, &mut rng) {
                     Ok(a) => {
                         assert_eq!(expected, None);
                         assert!(valid.0.contains(a));
@@ -226,8 +226,8 @@ pub fn run_td<S: Scalar, const CAP: usize>(config: &Config, seed: u64, ops: &[Td
                     assert_eq!(save_td(&loaded).as_ref(), Ok(&bytes), "save-load-save");
                     if let Some(s) = &probe {
                         assert_eq!(
-                            loaded.q_values(s, ActionSet::all(ACTION)),
-                            agent.q_values(s, ActionSet::all(ACTION)),
+                            loaded.q_values(s.as_slice(), ActionSet::all(ACTION)),
+                            agent.q_values(s.as_slice(), ActionSet::all(ACTION)),
                             "a loaded agent predicts differently"
                         );
                     }
@@ -242,7 +242,7 @@ pub fn run_td<S: Scalar, const CAP: usize>(config: &Config, seed: u64, ops: &[Td
         assert!(agent.stats().steps >= steps);
         if let Some(s) = &probe {
             for q in agent
-                .q_values(s, ActionSet::all(ACTION))
+                .q_values(s.as_slice(), ActionSet::all(ACTION))
                 .unwrap()
                 .iter()
                 .flatten()
@@ -265,7 +265,7 @@ fn act_td<S: Scalar, const CAP: usize>(
     let before = agent.clone();
     let s = state.slice();
     let expected = act_error(&s, valid.0, policy);
-    match agent.act(&s, valid.0, rng) {
+    match agent.act(s.as_slice(), valid.0, rng) {
         Ok(a) => {
             assert_eq!(expected, None, "act accepted a bad input");
             assert!(valid.0.contains(a), "act chose {a}, not in {:?}", valid.0);
@@ -359,7 +359,7 @@ pub fn run_reactive<S: Scalar, const CAP: usize>(config: &Config, seed: u64, ops
         let before = agent.clone();
         let s = state.slice();
         let expected = act_error(&s, valid.0, policy);
-        match agent.act(&s, valid.0, rng) {
+        match agent.act(s.as_slice(), valid.0, rng) {
             Ok(a) => {
                 assert_eq!(expected, None, "act accepted a bad input");
                 assert!(valid.0.contains(a));
@@ -453,7 +453,7 @@ pub fn run_network<S: Scalar, const CAP: usize>(config: &Config, ops: &[NetOp]) 
         let expected = expected_error(&s, STATE, Channel::State, policy)
             .or_else(|| expected_error(&a, ACTION, Channel::Action, policy))
             .or_else(|| expected_error(&r, 2, Channel::Reward, policy));
-        let p = Pattern::<S, STATE, ACTION>::new(&s, &a, &r, policy);
+        let p = Pattern::<S, STATE, ACTION>::new(s.as_slice(), a.as_slice(), r.as_slice(), policy);
         assert_eq!(p.as_ref().err(), expected.as_ref());
         p.ok()
     };
@@ -470,9 +470,12 @@ pub fn run_network<S: Scalar, const CAP: usize>(config: &Config, ops: &[NetOp]) 
             }
             NetOp::PredictActions(s, valid) => {
                 let s = s.slice();
-                if let Ok(p) =
-                    Pattern::<S, STATE, ACTION>::new(&s, &[0.0; ACTION], &[0.0; 2], policy)
-                {
+                if let Ok(p) = Pattern::<S, STATE, ACTION>::new(
+                    s.as_slice(),
+                    &[0.0; ACTION],
+                    &[0.0; 2],
+                    policy,
+                ) {
                     let out = net.predict_actions(p.state(), valid.0, &gamma);
                     for (a, c) in out.iter().enumerate() {
                         assert_eq!(c.is_some(), valid.0.contains(a));
