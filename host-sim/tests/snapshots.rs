@@ -225,6 +225,17 @@ fn a_minefield_node_reads_as_its_rule() {
         full[0].ends_with(&format!(" 1 {}", "#".repeat(40))),
         "{text}"
     );
+    // The bin is the node's confidence's tenth; the last bin is closed, the others half open.
+    let c = contents.nodes().next().unwrap().confidence;
+    let bin = ((c * 10.0).floor() as usize).min(9);
+    assert!(
+        full[0].starts_with(&format!("  [{:.1}, ", bin as f32 / 10.0)),
+        "{c}: {text}"
+    );
+    assert!(
+        bars[9].starts_with("  [0.9, 1.0] ") && bars[0].starts_with("  [0.0, 0.1) "),
+        "{text}"
+    );
     assert_eq!(
         bars.iter().filter(|l| l.ends_with(" 0 ")).count(),
         9,
