@@ -503,6 +503,11 @@ mod tests {
         );
         assert_eq!(action_text(&[1.0, 1.0, 0.0, 1.0, 1.0], &MOVES), "not front");
         assert_eq!(action_text(&[0.0, 1.0], &[]), "action 1");
+        // An action past the named ones is numbered.
+        assert_eq!(
+            action_text(&[0.0, 0.0, 0.0, 0.0, 0.0, 1.0], &MOVES),
+            "action 5"
+        );
         assert_eq!(action_text(&[0.0, 1.0, 1.0], &[]), "not action 0");
         assert_eq!(
             action_text(&[1.0, 1.0, 0.0, 0.5, 1.0], &MOVES),
