@@ -16,6 +16,11 @@
 
 use core::fmt;
 
+#[cfg(feature = "snapshot")]
+mod snapshot;
+#[cfg(feature = "snapshot")]
+pub use snapshot::{FORMAT_VERSION, ScalarKind, SnapshotError, SnapshotKind};
+
 /// A parameter outside its domain. The offending value is carried as `f32`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -197,7 +202,7 @@ pub enum Error {
     Params(ParamError),
     /// A snapshot could not be written or read (feature `snapshot`).
     #[cfg(feature = "snapshot")]
-    Snapshot(crate::snapshot::SnapshotError),
+    Snapshot(SnapshotError),
 }
 
 impl From<InputError> for Error {
@@ -213,8 +218,8 @@ impl From<ParamError> for Error {
 }
 
 #[cfg(feature = "snapshot")]
-impl From<crate::snapshot::SnapshotError> for Error {
-    fn from(e: crate::snapshot::SnapshotError) -> Self {
+impl From<SnapshotError> for Error {
+    fn from(e: SnapshotError) -> Self {
         Self::Snapshot(e)
     }
 }
@@ -304,7 +309,7 @@ mod tests {
     #[cfg(feature = "snapshot")]
     #[test]
     fn snapshot_errors_convert() {
-        let s = crate::snapshot::SnapshotError::BadMagic;
+        let s = SnapshotError::BadMagic;
         let e = Error::from(s);
         assert_eq!(e, Error::Snapshot(s));
         assert_eq!(e.to_string(), s.to_string());

@@ -1,9 +1,12 @@
-//! Tests of the snapshot format.
+//! Tests of the snapshot format; `contents`: reading a snapshot of any shape.
+
+mod contents;
 
 use super::crc::crc32;
 use super::wire::ParamsWire;
 use super::write::varint_len;
 use super::*;
+use crate::error::ParamError;
 use crate::field::{ActionSet, Pattern};
 use crate::network::LearnOutcome;
 use crate::params::{CapacityPolicy, Config, Exploration};
@@ -291,18 +294,19 @@ fn golden_bytes_pin_the_format() {
     assert!(agent.network().len() >= 4, "{}", agent.network().len());
     assert_eq!(
         td_bytes(&agent),
-        include_bytes!("../../tests/golden/td_f32_v1.bin"),
+        include_bytes!("../../../tests/golden/td_f32_v1.bin"),
         "the f32 TD-FALCON snapshot changed: a new format needs a new FORMAT_VERSION"
     );
     let r = golden_r_f32();
     assert_eq!(
         bytes_of(|b| r.save(b).map(|s| s.len())),
-        include_bytes!("../../tests/golden/r_f32_v1.bin"),
+        include_bytes!("../../../tests/golden/r_f32_v1.bin"),
         "the R-FALCON snapshot changed: a new format needs a new FORMAT_VERSION"
     );
     // And the committed files load into agents that decide as the originals.
     let loaded =
-        TdFalcon::<f32, 4, 3, 8>::load(include_bytes!("../../tests/golden/td_f32_v1.bin")).unwrap();
+        TdFalcon::<f32, 4, 3, 8>::load(include_bytes!("../../../tests/golden/td_f32_v1.bin"))
+            .unwrap();
     assert_eq!(loaded.network().categories(), agent.network().categories());
     assert_eq!(loaded.epsilon().to_bits(), agent.epsilon().to_bits());
 }
@@ -313,10 +317,10 @@ fn golden_bytes_pin_the_fixed_point_format() {
     let agent = golden_td_fixed();
     assert_eq!(
         td_bytes(&agent),
-        include_bytes!("../../tests/golden/td_i16f16_v1.bin"),
+        include_bytes!("../../../tests/golden/td_i16f16_v1.bin"),
         "the I16F16 TD-FALCON snapshot changed: a new format needs a new FORMAT_VERSION"
     );
-    let info = inspect(include_bytes!("../../tests/golden/td_i16f16_v1.bin")).unwrap();
+    let info = inspect(include_bytes!("../../../tests/golden/td_i16f16_v1.bin")).unwrap();
     assert_eq!(info.scalar, ScalarKind::I16F16);
     // The stored parameters are the fixed-point values: δ = 0.0005 is 33 / 2¹⁶.
     assert_eq!(info.params.confidence.decay, 33.0 / 65_536.0);
@@ -754,92 +758,4 @@ fn unrepresentable_parameters_are_refused_on_save() {
             ))
         ));
     }
-}
-
-/// The nodes of a network as `contents` gives them: templates, confidence, last-used step.
-type NodeRecord = (Vec<f32>, Vec<f32>, [f32; 2], f32, u32);
-
-fn records_of<S: Scalar, const ST: usize, const AC: usize, const CAP: usize>(
-    net: &Falcon<S, ST, AC, CAP>,
-) -> Vec<NodeRecord> {
-    net.categories()
-        .iter()
-        .map(|c| {
-            let f = |v: &[S]| v.iter().map(|x| x.to_f32()).collect::<Vec<f32>>();
-            let r = c.reward_template();
-            (
-                f(c.state_template()),
-                f(c.action_template()),
-                [r[0].to_f32(), r[1].to_f32()],
-                c.confidence().to_f32(),
-                c.last_used(),
-            )
-        })
-        .collect()
-}
-
-fn records_in(c: &Contents<'_>) -> Vec<NodeRecord> {
-    c.nodes()
-        .map(|n| {
-            assert_eq!(n.state().len(), c.info.state);
-            assert_eq!(n.action().len(), c.info.action);
-            (
-                n.state().collect(),
-                n.action().collect(),
-                n.reward,
-                n.confidence,
-                n.last_used,
-            )
-        })
-        .collect()
-}
-
-/// `contents` reads every kind without a type of its shape: the nodes, counters and agent state
-/// are those of the saved object; what fails `inspect` fails it too.
-fn contents_are_the_saved_object<S: Scalar>() {
-    let agent: TdFalcon<S, 4, 3, 8> = train(golden_params(), 2024, 40);
-    let bytes = td_bytes(&agent);
-    let c = contents(&bytes).unwrap();
-    assert_eq!(c.info, inspect(&bytes).unwrap());
-    assert_eq!(c.stats, agent.network().stats());
-    assert!(!records_of(agent.network()).is_empty());
-    assert_eq!(records_in(&c), records_of(agent.network()));
-    assert_eq!(c.nodes().len(), agent.network().len());
-    assert_eq!(
-        c.agent,
-        AgentState::Td {
-            epsilon: agent.epsilon(),
-            stats: agent.stats(),
-            next_action: agent.next_action(),
-        }
-    );
-    let net = agent.network();
-    let bytes = bytes_of(|b| net.save(b).map(|s| s.len()));
-    let c = contents(&bytes).unwrap();
-    assert_eq!(c.agent, AgentState::Network);
-    assert_eq!(records_in(&c), records_of(net));
-    let mut bad = bytes.clone();
-    bad[10] ^= 1;
-    assert_eq!(contents(&bad).err(), inspect(&bad).err());
-}
-
-#[test]
-fn contents_f32() {
-    contents_are_the_saved_object::<f32>();
-    let r = golden_r_f32();
-    let bytes = bytes_of(|b| r.save(b).map(|s| s.len()));
-    let c = contents(&bytes).unwrap();
-    assert_eq!(records_in(&c), records_of(r.network()));
-    assert_eq!(
-        c.agent,
-        AgentState::Reactive {
-            previous_reward: r.previous_reward()
-        }
-    );
-}
-
-#[cfg(feature = "fixed")]
-#[test]
-fn contents_fixed() {
-    contents_are_the_saved_object::<fixed::types::I16F16>();
 }
