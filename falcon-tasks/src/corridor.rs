@@ -78,6 +78,8 @@
 use core::fmt;
 
 use rand_core::{Rng, SeedableRng};
+
+use crate::env::{Env, Step as EnvStep};
 use rand_pcg::Pcg32;
 
 /// Number of cells, `0..CELLS`.
@@ -148,25 +150,7 @@ pub struct Step {
     pub outcome: Option<Outcome>,
 }
 
-/// A [`Corridor::step`] that was refused. It changed nothing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum StepError {
-    /// The action index is `≥ ACTIONS`, or it is [`LEFT`] at cell 0.
-    InvalidAction,
-    /// The trial has ended (goal or timeout); reset the environment.
-    EpisodeOver,
-}
-
-impl fmt::Display for StepError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::InvalidAction => write!(f, "action is out of range"),
-            Self::EpisodeOver => write!(f, "the trial is over; reset the environment"),
-        }
-    }
-}
-
-impl core::error::Error for StepError {}
+pub use crate::env::StepError;
 
 /// [`Corridor::reset_to`] was given a cell a trial cannot start on (the goal, or past it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -309,6 +293,46 @@ impl Corridor {
         self.steps = 0;
         self.outcome = None;
         self.observation()
+    }
+}
+
+/// The corridor as an [`Env`]: the observation is the [`Observation`] itself (its state is
+/// already FALCON's, so [`Env::encode`] copies it), the reward is the task's (0 or 1, already
+/// in `[0, 1]`), and reaching the goal is the success.
+impl Env for Corridor {
+    type Observation = Observation;
+    const STATE_DIM: usize = STATE_DIM;
+    const ACTIONS: usize = ACTIONS;
+
+    fn reset(&mut self, seed: Option<u64>) -> Observation {
+        Corridor::reset(self, seed)
+    }
+
+    fn step(&mut self, action: usize) -> Result<EnvStep<Observation>, StepError> {
+        let step = Corridor::step(self, action)?;
+        Ok(EnvStep {
+            observation: step.observation,
+            reward: f64::from(step.reward),
+            terminated: step.terminated,
+            truncated: step.truncated,
+            valid: u32::from(step.observation.valid),
+        })
+    }
+
+    fn valid(&self) -> u32 {
+        u32::from(valid_of(self.cell))
+    }
+
+    fn encode(&self, observation: &Observation, state: &mut [f32]) {
+        state[..STATE_DIM].copy_from_slice(&observation.state);
+    }
+
+    fn is_success(&self) -> bool {
+        self.outcome == Some(Outcome::Goal)
+    }
+
+    fn falcon_reward(&self, step: &EnvStep<Observation>) -> f32 {
+        step.reward as f32
     }
 }
 
@@ -478,14 +502,6 @@ mod tests {
             valid: 0xFF,
         };
         assert!(obs.is_valid(RIGHT) && !obs.is_valid(ACTIONS) && !obs.is_valid(7));
-        assert_eq!(
-            StepError::InvalidAction.to_string(),
-            "action is out of range"
-        );
-        assert_eq!(
-            StepError::EpisodeOver.to_string(),
-            "the trial is over; reset the environment"
-        );
         assert_eq!(
             NotAStartCell(9).to_string(),
             "cell 9 is not a start cell (0..=8)"

@@ -1,7 +1,5 @@
 //! The environment: placement, sensing, moves, outcomes and rewards.
 
-use core::fmt;
-
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
 
@@ -11,6 +9,8 @@ use super::geometry::{
     utility,
 };
 use super::{ACTIONS, MAX_SIZE, SONARS, STATE_DIM};
+use crate::env::{Env, Step as EnvStep};
+pub use crate::env::StepError;
 
 /// The seed of the random stream of an environment built by [`Minefield::with_layout`]: its
 /// first `reset(None)` draws from `Pcg32::seed_from_u64(LAYOUT_SEED)`.
@@ -82,25 +82,46 @@ pub struct Step {
     pub outcome: Option<Outcome>,
 }
 
-/// A [`Minefield::step`] that was refused. It changed nothing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum StepError {
-    /// The action index is `≥ ACTIONS`, or the action would move the vehicle off the grid.
-    InvalidAction,
-    /// The trial has ended (target, mine or timeout); call [`Minefield::reset`].
-    EpisodeOver,
-}
 
-impl fmt::Display for StepError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::InvalidAction => write!(f, "action is out of range or leaves the grid"),
-            Self::EpisodeOver => write!(f, "the trial is over; reset the environment"),
-        }
+/// The minefield as an [`Env`]: the observation is the [`Observation`] itself (its state is
+/// already FALCON's, §7.3, so [`Env::encode`] copies it), the reward is the scheme's (already in
+/// `[0, 1]`, so [`Env::falcon_reward`] is the reward), and reaching the target is the success.
+impl Env for Minefield {
+    type Observation = Observation;
+    const STATE_DIM: usize = STATE_DIM;
+    const ACTIONS: usize = ACTIONS;
+
+    fn reset(&mut self, seed: Option<u64>) -> Observation {
+        Minefield::reset(self, seed)
+    }
+
+    fn step(&mut self, action: usize) -> Result<EnvStep<Observation>, StepError> {
+        let step = Minefield::step(self, action)?;
+        Ok(EnvStep {
+            observation: step.observation,
+            reward: f64::from(step.reward),
+            terminated: step.terminated,
+            truncated: step.truncated,
+            valid: u32::from(step.observation.valid),
+        })
+    }
+
+    fn valid(&self) -> u32 {
+        u32::from(self.valid_mask())
+    }
+
+    fn encode(&self, observation: &Observation, state: &mut [f32]) {
+        state[..STATE_DIM].copy_from_slice(&observation.state);
+    }
+
+    fn is_success(&self) -> bool {
+        self.outcome == Some(Outcome::Target)
+    }
+
+    fn falcon_reward(&self, step: &EnvStep<Observation>) -> f32 {
+        step.reward as f32
     }
 }
-
-impl core::error::Error for StepError {}
 
 /// The minefield navigation environment (§7). See the crate docs for the rules.
 ///

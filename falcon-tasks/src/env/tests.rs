@@ -1,0 +1,400 @@
+use std::string::ToString;
+
+use super::*;
+use crate::corridor::Corridor;
+use crate::minefield::{Config, Minefield};
+
+/// A toy task to break one rule at a time: a counter that ends at `end`, action 0 or 1.
+#[derive(Debug, Clone)]
+struct Toy {
+    n: u32,
+    end: u32,
+    done: bool,
+    flaw: Flaw,
+    resets: u32,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Flaw {
+    None,
+    StateTooBig,
+    NanState,
+    NoValid,
+    WideValid,
+    StepValidDiffers,
+    BothFlags,
+    RewardTooBig,
+    AcceptsOutOfRange,
+    RefusesValid,
+    StepsAfterEnd,
+    Endless,
+    Random,
+}
+
+impl Toy {
+    fn new(flaw: Flaw) -> Self {
+        Self {
+            n: 0,
+            end: 5,
+            done: false,
+            flaw,
+            resets: 0,
+        }
+    }
+}
+
+impl Env for Toy {
+    type Observation = u32;
+    const STATE_DIM: usize = 2;
+    const ACTIONS: usize = 2;
+
+    fn reset(&mut self, seed: Option<u64>) -> u32 {
+        // `resets` counts every reset, seeded or not: the random flaw's episode length depends
+        // on it, so replaying the same seed does not replay the episodes.
+        self.resets += 1;
+        self.n = 0;
+        self.done = false;
+        self.end = match (self.flaw, seed) {
+            (Flaw::Random, None) => 3 + self.resets % 2,
+            _ => 5,
+        };
+        0
+    }
+
+    fn step(&mut self, action: usize) -> Result<Step<u32>, StepError> {
+        if self.done && self.flaw != Flaw::StepsAfterEnd {
+            return Err(StepError::EpisodeOver);
+        }
+        if action >= 2 && self.flaw != Flaw::AcceptsOutOfRange {
+            return Err(StepError::InvalidAction);
+        }
+        if self.flaw == Flaw::RefusesValid && self.n == 2 {
+            return Err(StepError::InvalidAction);
+        }
+        self.n += 1;
+        let end = self.n >= self.end && self.flaw != Flaw::Endless;
+        self.done = end;
+        Ok(Step {
+            observation: self.n,
+            reward: 1.0,
+            terminated: end,
+            truncated: end && self.flaw == Flaw::BothFlags,
+            valid: if self.flaw == Flaw::StepValidDiffers {
+                1
+            } else {
+                self.valid()
+            },
+        })
+    }
+
+    fn valid(&self) -> u32 {
+        match self.flaw {
+            Flaw::NoValid if self.n == 3 => 0,
+            Flaw::WideValid => 0b111,
+            _ => 0b11,
+        }
+    }
+
+    fn encode(&self, observation: &u32, state: &mut [f32]) {
+        let x = *observation as f32 / 10.0;
+        state[0] = match self.flaw {
+            Flaw::StateTooBig if *observation == 4 => 1.5,
+            Flaw::NanState => f32::NAN,
+            _ => x,
+        };
+        state[1] = 1.0 - x;
+    }
+
+    fn is_success(&self) -> bool {
+        self.done
+    }
+
+    fn falcon_reward(&self, step: &Step<u32>) -> f32 {
+        if self.flaw == Flaw::RewardTooBig && step.observation == 2 {
+            2.0
+        } else {
+            0.5
+        }
+    }
+}
+
+/// The checker passes the paper's minefield, the corridor and a sound toy, and counts what it
+/// played.
+#[test]
+fn the_tasks_pass_the_checker() {
+    let mut field = Minefield::new(Config::default(), 3).unwrap();
+    let report = check_env(&mut field, 11, 50, 30).unwrap();
+    assert_eq!(report.episodes, 50);
+    assert!(report.steps >= 50 && report.steps <= 50 * 30, "{report:?}");
+    let mut corridor = Corridor::new(1);
+    let report = check_env(&mut corridor, 2, 40, 20).unwrap();
+    assert!(report.successes > 0 && report.successes <= 40, "{report:?}");
+    let report = check_env(&mut Toy::new(Flaw::None), 5, 3, 5).unwrap();
+    // Three episodes of five steps, each terminated in a success.
+    assert_eq!(
+        report,
+        CheckReport {
+            episodes: 3,
+            steps: 15,
+            successes: 3
+        }
+    );
+}
+
+/// Each broken rule is found, at the step where it breaks.
+#[test]
+fn the_checker_finds_each_flaw() {
+    let check = |flaw| check_env(&mut Toy::new(flaw), 5, 3, 5).err();
+    assert_eq!(
+        check(Flaw::StateTooBig),
+        Some(CheckError::StateOutOfRange {
+            episode: 0,
+            step: 4,
+            index: 0
+        })
+    );
+    assert_eq!(
+        check(Flaw::NanState),
+        Some(CheckError::StateOutOfRange {
+            episode: 0,
+            step: 0,
+            index: 0
+        })
+    );
+    assert_eq!(
+        check(Flaw::NoValid),
+        Some(CheckError::BadValidSet {
+            episode: 0,
+            step: 3
+        })
+    );
+    assert_eq!(
+        check(Flaw::WideValid),
+        Some(CheckError::BadValidSet {
+            episode: 0,
+            step: 0
+        })
+    );
+    assert_eq!(
+        check(Flaw::StepValidDiffers),
+        Some(CheckError::BadValidSet {
+            episode: 0,
+            step: 1
+        })
+    );
+    assert_eq!(
+        check(Flaw::BothFlags),
+        Some(CheckError::TerminatedAndTruncated {
+            episode: 0,
+            step: 5
+        })
+    );
+    assert_eq!(
+        check(Flaw::RewardTooBig),
+        Some(CheckError::RewardOutOfRange {
+            episode: 0,
+            step: 2
+        })
+    );
+    assert_eq!(
+        check(Flaw::AcceptsOutOfRange),
+        Some(CheckError::Refusal {
+            episode: 0,
+            step: 0
+        })
+    );
+    assert_eq!(
+        check(Flaw::RefusesValid),
+        Some(CheckError::Refusal {
+            episode: 0,
+            step: 2
+        })
+    );
+    assert_eq!(
+        check(Flaw::StepsAfterEnd),
+        Some(CheckError::Refusal {
+            episode: 0,
+            step: 5
+        })
+    );
+    assert_eq!(
+        check(Flaw::Endless),
+        Some(CheckError::Endless { episode: 0 })
+    );
+    assert_eq!(
+        check(Flaw::Random),
+        Some(CheckError::NotDeterministic { episode: 1 })
+    );
+    // An episode of exactly the limit passes; one step less does not.
+    assert!(check_env(&mut Toy::new(Flaw::None), 5, 1, 5).is_ok());
+    assert_eq!(
+        check_env(&mut Toy::new(Flaw::None), 5, 1, 4).err(),
+        Some(CheckError::Endless { episode: 0 })
+    );
+}
+
+/// A toy with no actions, or too many, fails on its shape.
+#[test]
+fn the_checker_refuses_a_bad_shape() {
+    #[derive(Debug)]
+    struct Wide<const A: usize, const D: usize>;
+    impl<const A: usize, const D: usize> Env for Wide<A, D> {
+        type Observation = ();
+        const STATE_DIM: usize = D;
+        const ACTIONS: usize = A;
+        fn reset(&mut self, _: Option<u64>) {}
+        fn step(&mut self, _: usize) -> Result<Step<()>, StepError> {
+            Err(StepError::EpisodeOver)
+        }
+        fn valid(&self) -> u32 {
+            1
+        }
+        fn encode(&self, _: &(), _: &mut [f32]) {}
+        fn is_success(&self) -> bool {
+            false
+        }
+        fn falcon_reward(&self, _: &Step<()>) -> f32 {
+            0.0
+        }
+    }
+    assert_eq!(check_env(&mut Wide::<0, 1>, 1, 1, 1), Err(CheckError::Shape));
+    assert_eq!(check_env(&mut Wide::<33, 1>, 1, 1, 1), Err(CheckError::Shape));
+    assert_eq!(check_env(&mut Wide::<2, 0>, 1, 1, 1), Err(CheckError::Shape));
+    assert_eq!(
+        check_env(&mut Wide::<2, 1025>, 1, 1, 1),
+        Err(CheckError::StateTooLong)
+    );
+    // 32 actions and 1024 values are allowed: the step error comes from the play.
+    assert_eq!(
+        check_env(&mut Wide::<32, 1024>, 1, 1, 1),
+        Err(CheckError::Refusal {
+            episode: 0,
+            step: 0
+        })
+    );
+}
+
+/// `pick` draws each valid action, never an invalid one, and uniformly (a chi-square bound).
+#[test]
+fn pick_is_uniform_over_the_valid_set() {
+    let mut rng = Pcg32::seed_from_u64(4);
+    let valid = 0b1010_0110u32;
+    let mut counts = [0u32; 8];
+    for _ in 0..8000 {
+        counts[pick(valid, &mut rng)] += 1;
+    }
+    for (a, &c) in counts.iter().enumerate() {
+        if valid & (1 << a) == 0 {
+            assert_eq!(c, 0, "{a}");
+        } else {
+            assert!((1850..=2150).contains(&c), "{a}: {c}");
+        }
+    }
+    assert_eq!(pick(1 << 31, &mut rng), 31);
+}
+
+#[test]
+fn encoders_clip_scale_and_code() {
+    let enc = BoxEncoding {
+        low: [-2.0, 0.0, 0.0],
+        high: [2.0, 1.0, 4.0],
+    };
+    let mut state = [7.0f32; 7];
+    enc.encode(&[-3.0, f64::NAN, 1.0], &mut state);
+    assert_eq!(state, [0.0, 0.0, 0.25, 1.0, 1.0, 0.75, 7.0]);
+    enc.encode(&[1.0, 0.1, f64::INFINITY], &mut state);
+    assert_eq!(state[..6], [0.75, 0.1, 1.0, 0.25, 0.9, 0.0]);
+    assert_eq!(BoxEncoding::<3>::DIM, 6);
+    let mut hot = [5.0f32; 3];
+    one_hot(7, 2, &mut hot);
+    assert_eq!(hot, [0.0, 0.0, 5.0]);
+    one_hot(0, 3, &mut hot);
+    assert_eq!(hot, [1.0, 0.0, 0.0]);
+}
+
+#[test]
+fn errors_say_what_is_wrong() {
+    assert_eq!(
+        StepError::InvalidAction.to_string(),
+        "the action is out of range or not valid here"
+    );
+    assert_eq!(
+        StepError::EpisodeOver.to_string(),
+        "the episode is over; reset the environment"
+    );
+    let all = [
+        (CheckError::Shape, "STATE_DIM must be at least 1 and ACTIONS in 1..=32"),
+        (CheckError::StateTooLong, "STATE_DIM is above the checker's 1024"),
+        (
+            CheckError::StateOutOfRange {
+                episode: 1,
+                step: 2,
+                index: 3,
+            },
+            "episode 1, step 2: encoded value 3 is not in [0, 1]",
+        ),
+        (
+            CheckError::BadValidSet {
+                episode: 1,
+                step: 2,
+            },
+            "episode 1, step 2: the valid set is empty, too wide, or not what valid() says",
+        ),
+        (
+            CheckError::TerminatedAndTruncated {
+                episode: 1,
+                step: 2,
+            },
+            "episode 1, step 2: both terminated and truncated",
+        ),
+        (
+            CheckError::RewardOutOfRange {
+                episode: 1,
+                step: 2,
+            },
+            "episode 1, step 2: the FALCON reward is not in [0, 1]",
+        ),
+        (
+            CheckError::Refusal {
+                episode: 1,
+                step: 2,
+            },
+            "episode 1, step 2: a step was refused or accepted against the contract",
+        ),
+        (
+            CheckError::Endless { episode: 4 },
+            "episode 4 did not end within the step limit",
+        ),
+        (
+            CheckError::NotDeterministic { episode: 4 },
+            "episode 4: the same seed and actions gave a different episode",
+        ),
+    ];
+    for (e, text) in all {
+        assert_eq!(e.to_string(), text);
+    }
+}
+
+/// The minefield's and the corridor's steps as the trait gives them are their own steps.
+#[test]
+fn the_trait_steps_are_the_tasks_steps() {
+    let mut a = Minefield::new(Config::default(), 8).unwrap();
+    let mut b = a.clone();
+    let action = a.observation().valid_actions().next().unwrap();
+    let own = a.step(action).unwrap();
+    let via = Env::step(&mut b, action).unwrap();
+    assert_eq!(via.observation, own.observation);
+    assert_eq!(via.reward, f64::from(own.reward));
+    assert_eq!((via.terminated, via.truncated), (own.terminated, own.truncated));
+    assert_eq!(via.valid, u32::from(own.observation.valid));
+    let mut state = [0.0; 18];
+    b.encode(&via.observation, &mut state);
+    assert_eq!(state, own.observation.state);
+    assert_eq!(b.falcon_reward(&via), own.reward);
+    let mut c = Corridor::new(2);
+    let mut d = c.clone();
+    let own = c.step(1).unwrap();
+    let via = Env::step(&mut d, 1).unwrap();
+    assert_eq!(via.observation, own.observation);
+    assert_eq!(Env::valid(&d), u32::from(own.observation.valid));
+}
