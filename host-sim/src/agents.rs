@@ -8,10 +8,13 @@
 //! [`Instantiate`]. Building a learner from an [`AgentSpec`] is `crate::experiment::build`;
 //! loading one from a snapshot, `crate::persist::load_agent`.
 //!
-//! This module imports none of the crate's modules.
+//! This module imports only `crate::task`.
 
 use falcon_core::{Config, Scalar, TdRule};
+use falcon_tasks::minefield;
 use fixed::types::I16F16;
+
+use crate::task::TaskKind;
 
 /// The agents of the paper.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum, serde::Serialize)]
@@ -90,7 +93,8 @@ pub enum ScalarKind {
 /// `docs/capacity.md`).
 pub const DEFAULT_CAPACITY: usize = 8192;
 
-/// What to build: the agent, its validated parameters and the capacity.
+/// What to build: the agent, its validated parameters, the number type and the capacity (the
+/// task is the experiment's).
 #[derive(Debug, Clone, Copy)]
 pub struct AgentSpec {
     /// Which agent.
@@ -103,62 +107,93 @@ pub struct AgentSpec {
     pub scalar: ScalarKind,
 }
 
-/// Code generic over the network's number type and capacity, which [`instantiate`] runs at the
-/// types a runtime ([`ScalarKind`], capacity) pair names.
+/// Code generic over the network's shape, number type and capacity, which [`instantiate`] runs
+/// at the types a runtime (task, [`ScalarKind`], capacity) triple names: `D` state values and
+/// `A` actions (the task's [`TaskKind::shape`]), number type `S`, capacity `CAP`.
 ///
 /// ```
 /// use falcon_core::Scalar;
 /// use host_sim::agents::{Instantiate, ScalarKind, instantiate};
+/// use host_sim::task::TaskKind;
 ///
-/// /// The name of the scalar and the capacity, as the types see them.
+/// /// The shape, the name of the scalar and the capacity, as the types see them.
 /// struct Probe;
 ///
 /// impl Instantiate for Probe {
-///     type Output = (&'static str, usize);
-///     fn run<S: Scalar + Send + 'static, const CAP: usize>(self) -> Self::Output {
-///         (S::NAME, CAP)
+///     type Output = (usize, usize, &'static str, usize);
+///     fn run<S: Scalar + Send + 'static, const D: usize, const A: usize, const CAP: usize>(
+///         self,
+///     ) -> Self::Output {
+///         (D, A, S::NAME, CAP)
 ///     }
 /// }
 ///
-/// assert_eq!(instantiate(ScalarKind::Fixed, 64, Probe), Some(("I16F16", 64)));
-/// assert_eq!(instantiate(ScalarKind::F32, 65, Probe), None);
+/// let minefield = TaskKind::Minefield;
+/// assert_eq!(instantiate(minefield, ScalarKind::Fixed, 64, Probe), Some((18, 5, "I16F16", 64)));
+/// assert_eq!(instantiate(minefield, ScalarKind::F32, 65, Probe), None);
 /// ```
 pub trait Instantiate {
     /// What the code returns.
     type Output;
-    /// Runs the code with number type `S` and capacity `CAP`.
-    fn run<S: Scalar + Send + 'static, const CAP: usize>(self) -> Self::Output;
+    /// Runs the code with `D` state values, `A` actions, number type `S` and capacity `CAP`.
+    fn run<S: Scalar + Send + 'static, const D: usize, const A: usize, const CAP: usize>(
+        self,
+    ) -> Self::Output;
 }
 
-/// Runs `f` with the number type `scalar` names and the capacity `capacity`; `None` (and `f`
-/// does not run) if `capacity` is not one of [`CAPACITIES`].
-pub fn instantiate<F: Instantiate>(scalar: ScalarKind, capacity: usize, f: F) -> Option<F::Output> {
+/// Runs `f` at the shape of `task`, the number type `scalar` names and the capacity `capacity`;
+/// `None` (and `f` does not run) if `capacity` is not one of the task's [`capacities`].
+pub fn instantiate<F: Instantiate>(
+    task: TaskKind,
+    scalar: ScalarKind,
+    capacity: usize,
+    f: F,
+) -> Option<F::Output> {
     match scalar {
-        ScalarKind::F32 => at_capacity::<f32, F>(capacity, f),
-        ScalarKind::Fixed => at_capacity::<I16F16, F>(capacity, f),
+        ScalarKind::F32 => at_capacity::<f32, F>(task, capacity, f),
+        ScalarKind::Fixed => at_capacity::<I16F16, F>(task, capacity, f),
     }
 }
 
-/// The menu: writes [`CAPACITIES`] and the match of [`at_capacity`] from one list.
+/// The menu: writes [`CAPACITIES`], [`capacities`] and the match of [`at_capacity`] from one
+/// list per task. Every (task, capacity) pair compiles the agents once per number type, so the
+/// tasks other than the minefield have a short menu.
 macro_rules! capacity_menu {
-    ($($cap:literal),+) => {
-        /// The compiled capacities (maximum committed nodes) the simulator offers, smallest first.
-        pub const CAPACITIES: [usize; [$($cap),+].len()] = [$($cap),+];
+    ($($task:ident: ($d:expr, $a:expr) [$($cap:literal),+];)+) => {
+        /// The compiled capacities (maximum committed nodes) of the minefield, smallest first.
+        pub const CAPACITIES: [usize; capacity_menu!(@first_len $([$($cap),+])+)] =
+            capacity_menu!(@first $([$($cap),+])+);
 
-        /// Runs `f` at scalar `S` and capacity `capacity`, if it is on the menu.
+        /// The compiled capacities of `task`, smallest first.
+        pub fn capacities(task: TaskKind) -> &'static [usize] {
+            match task {
+                $(TaskKind::$task => &[$($cap),+],)+
+            }
+        }
+
+        /// Runs `f` at scalar `S`, the shape of `task` and capacity `capacity`, if it is on the
+        /// menu.
         fn at_capacity<S: Scalar + Send + 'static, F: Instantiate>(
+            task: TaskKind,
             capacity: usize,
             f: F,
         ) -> Option<F::Output> {
-            match capacity {
-                $($cap => Some(f.run::<S, $cap>()),)+
-                _ => None,
+            match task {
+                $(TaskKind::$task => match capacity {
+                    $($cap => Some(f.run::<S, { $d }, { $a }, $cap>()),)+
+                    _ => None,
+                },)+
             }
         }
     };
+    (@first [$($cap:literal),+] $($rest:tt)*) => { [$($cap),+] };
+    (@first_len [$($cap:literal),+] $($rest:tt)*) => { [$($cap),+].len() };
 }
 
-capacity_menu!(16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192);
+capacity_menu! {
+    Minefield: (minefield::STATE_DIM, minefield::ACTIONS)
+        [16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192];
+}
 
 #[cfg(test)]
 mod tests {
@@ -167,9 +202,11 @@ mod tests {
     struct Probe;
 
     impl Instantiate for Probe {
-        type Output = (&'static str, usize);
-        fn run<S: Scalar + Send + 'static, const CAP: usize>(self) -> Self::Output {
-            (S::NAME, CAP)
+        type Output = (usize, usize, &'static str, usize);
+        fn run<S: Scalar + Send + 'static, const D: usize, const A: usize, const CAP: usize>(
+            self,
+        ) -> Self::Output {
+            (D, A, S::NAME, CAP)
         }
     }
 
@@ -192,17 +229,26 @@ mod tests {
         }
     }
 
-    /// Every capacity of the menu runs at exactly that capacity and the scalar asked for; no
-    /// other capacity runs.
+    /// Every capacity of a task's menu runs at exactly that capacity, the task's shape and the
+    /// scalar asked for; no other capacity runs. Every menu has the default capacity.
     #[test]
     fn the_menu_is_the_capacities() {
-        for (scalar, name) in [(ScalarKind::F32, "f32"), (ScalarKind::Fixed, "I16F16")] {
-            for capacity in 0..=CAPACITIES[CAPACITIES.len() - 1] + 1 {
-                let expected = CAPACITIES.contains(&capacity).then_some((name, capacity));
-                assert_eq!(instantiate(scalar, capacity, Probe), expected, "{capacity}");
+        for task in TaskKind::ALL {
+            let menu = capacities(task);
+            let (d, a) = task.shape();
+            for (scalar, name) in [(ScalarKind::F32, "f32"), (ScalarKind::Fixed, "I16F16")] {
+                for capacity in 0..=menu[menu.len() - 1] + 1 {
+                    let expected = menu.contains(&capacity).then_some((d, a, name, capacity));
+                    assert_eq!(
+                        instantiate(task, scalar, capacity, Probe),
+                        expected,
+                        "{task:?} {capacity}"
+                    );
+                }
             }
+            assert!(menu.windows(2).all(|w| w[0] < w[1]), "{task:?}");
+            assert!(menu.contains(&DEFAULT_CAPACITY), "{task:?}");
         }
-        assert!(CAPACITIES.windows(2).all(|w| w[0] < w[1]));
-        assert!(CAPACITIES.contains(&DEFAULT_CAPACITY));
+        assert_eq!(capacities(TaskKind::Minefield), CAPACITIES);
     }
 }

@@ -24,7 +24,8 @@ use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 
 use crate::error::Error;
-use crate::falcon::{next_of, valid};
+use crate::falcon::next_of;
+use crate::learner::{After, View};
 use falcon_reference::lockstep::widen_nodes;
 use falcon_reference::{RefNext, RefParams, RefTdAgent, RefTdRule};
 
@@ -91,7 +92,7 @@ impl World {
 
     /// The actions valid now.
     pub fn valid(&self) -> ActionSet {
-        valid(&self.obs)
+        ActionSet::from_mask(u32::from(self.obs.valid))
     }
 }
 
@@ -105,7 +106,7 @@ pub fn core_step<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World) {
 /// step and whether the trial ended.
 pub fn core_act<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World) -> (Step, bool) {
     let a = agent
-        .act(&world.obs.state, valid(&world.obs), &mut world.rng)
+        .act(&world.obs.state, world.valid(), &mut world.rng)
         .expect("valid input");
     world.step(a)
 }
@@ -113,10 +114,24 @@ pub fn core_act<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World) -> (Step
 /// The second half of [`core_step`]: the agent learns from `step`.
 pub fn core_learn<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World, step: &Step, done: bool) {
     agent
-        .learn(step.reward, next_of(step), &mut world.rng)
+        .learn(step.reward, next_of(after(step)), &mut world.rng)
         .expect("valid input");
     if done {
         agent.end_trial();
+    }
+}
+
+/// What followed a minefield step.
+fn after(step: &Step) -> After<'_> {
+    let next = View {
+        state: &step.observation.state,
+        valid: u32::from(step.observation.valid),
+    };
+    match step.outcome {
+        Some(Outcome::Target) => After::Success,
+        Some(Outcome::Mine) => After::Failure,
+        Some(Outcome::Timeout) => After::Truncated(next),
+        None => After::Continue(next),
     }
 }
 

@@ -1,36 +1,47 @@
-//! The experiment protocol of the paper (§7.6): independent runs of online trials, block
-//! statistics, means and spreads over runs.
+//! The experiment protocol of the paper (§7.6), on any task: independent runs of online
+//! episodes (trials), block statistics, means and spreads over runs, and an optional greedy
+//! evaluation at the end of each run.
 //!
-//! Each run has a fresh network and its own seeds, derived from the experiment seed and the run
+//! Each run has a fresh learner and its own seeds, derived from the experiment seed and the run
 //! index only ([`run_seeds`]), so a run's result does not depend on how many threads execute the
 //! runs or in which order. Runs execute in parallel with rayon.
 //!
-//! Per block of trials and per run the simulator records the success, hit-mine and timeout rates,
-//! the normalized step of the successful trials (Σ steps / Σ shortest distance, the reference
-//! code's ratio of sums; the mean of the per-trial ratios is kept too) and the committed nodes at
-//! the end of the block. [`BlockSummary`] averages the runs and keeps their minimum and maximum.
+//! Per block of episodes and per run the simulator records the success, failure and timeout
+//! rates as the task defines them (`falcon_tasks::env::Env::is_success`; a failure is an episode
+//! that terminated without success, a timeout one truncated without success), the mean return
+//! (the sum of the task's own rewards, Gymnasium's), the normalized step of the successful
+//! episodes where the task has a shortest path (the minefield: Σ steps / Σ shortest distance, the
+//! reference code's ratio of sums; the mean of the per-episode ratios is kept too) and the
+//! committed nodes at the end of the block. [`BlockSummary`] averages the runs and keeps their
+//! minimum and maximum.
+//!
+//! The protocol of an episode: the learner senses the task's encoded state
+//! (`Env::encode`), acts, and learns from `Env::falcon_reward` of the step (the task's reward
+//! mapped into `[0, 1]`) and what followed: a success or a failure when the episode
+//! terminated, a truncation (which bootstraps) when it was cut, else the next state.
 //!
 //! Each run's learner comes from [`build`]: a FALCON wrapper (`crate::falcon`) or a baseline
 //! (`crate::baselines`), behind the [`Learner`] trait.
 
 use std::time::Instant;
 
-use falcon_tasks::minefield::{Config as FieldConfig, Minefield, Outcome};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 use rayon::prelude::*;
 
 use crate::agents::AgentSpec;
-use crate::learner::{Learner, LearnerStats};
+use crate::learner::{After, Learner, LearnerStats, View};
+use crate::task::{Task, TaskKind, TaskSpec, WithTask, with_task};
 use crate::{baselines, falcon};
 
-/// Builds the learner of `spec`; `None` if the capacity is not in the menu
-/// ([`crate::agents::CAPACITIES`]). The baselines ignore the capacity.
-pub fn build(spec: &AgentSpec) -> Option<Box<dyn Learner>> {
+/// Builds the learner of `spec` for `task`; `None` if the capacity is not on the task's menu
+/// ([`crate::agents::capacities`]) or the agent does not run on the task (direct NDP runs on
+/// the minefield only). The baselines ignore the capacity.
+pub fn build(spec: &AgentSpec, task: TaskKind) -> Option<Box<dyn Learner>> {
     if !spec.kind.is_falcon() {
-        return baselines::build(spec);
+        return baselines::build(spec, task);
     }
-    falcon::new(spec).map(|agent| -> Box<dyn Learner> { agent })
+    falcon::new(spec, task).map(|agent| -> Box<dyn Learner> { agent })
 }
 
 /// One experiment: an agent, a task, and the protocol.
@@ -38,47 +49,60 @@ pub fn build(spec: &AgentSpec) -> Option<Box<dyn Learner>> {
 pub struct Experiment {
     /// The agent.
     pub agent: AgentSpec,
-    /// The minefield.
-    pub field: FieldConfig,
-    /// Trials per run.
+    /// The task.
+    pub task: TaskSpec,
+    /// Episodes (trials) per run.
     pub trials: u32,
     /// Independent runs.
     pub runs: u32,
     /// The experiment seed.
     pub seed: u64,
-    /// Trials per block.
+    /// Episodes per block.
     pub block: u32,
+    /// Greedy evaluation episodes at the end of each run (0: none).
+    pub eval_trials: u32,
 }
 
 /// Stack size of the worker threads (bytes).
 const WORKER_STACK: usize = 64 << 20;
 
-/// The seeds of run `run`: (minefield seed, agent RNG seed).
+/// Mixed into evaluation seeds: greedy evaluation (`--eval-trials`, and `eval --seed S`) plays
+/// the episodes of `seed ^ EVAL_SALT`, so that it does not replay the training episodes of
+/// `seed`.
+pub const EVAL_SALT: u64 = 0x5EED_E7A1_0000_0000;
+
+/// The salt of the agent's seed from the task's: `agent = task ^ AGENT_SALT`.
+const AGENT_SALT: u64 = 0xA5A5_A5A5_5A5A_5A5A;
+
+/// The seeds of run `run`: (task seed, agent RNG seed).
 ///
-/// The minefield draws its layouts from `Pcg32::seed_from_u64(field)` (trial 1 is the layout of
-/// `Minefield::new`, later trials continue the stream); the agent draws from its own
-/// `Pcg32::seed_from_u64(agent)`.
+/// The task draws its episodes from `reset(Some(task))` on (the minefield's trial 1 is the layout
+/// of `Minefield::new(field, task)`, later trials continue the stream); the agent draws from its
+/// own `Pcg32::seed_from_u64(agent)`.
 pub fn run_seeds(seed: u64, run: u32) -> (u64, u64) {
     let base = seed.wrapping_add(u64::from(run).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    (base, base ^ 0xA5A5_A5A5_5A5A_5A5A)
+    (base, base ^ AGENT_SALT)
 }
 
 /// The statistics of one block of one run.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct BlockStats {
-    /// First trial of the block (1-based).
+    /// First episode of the block (1-based).
     pub first_trial: u32,
-    /// Last trial of the block.
+    /// Last episode of the block.
     pub last_trial: u32,
-    /// Fraction of trials that reached the target.
+    /// Fraction of episodes that ended in the task's success.
     pub success: f64,
-    /// Fraction that hit a mine.
-    pub hit_mine: f64,
-    /// Fraction that ran out of steps.
+    /// Fraction that terminated without success (on the minefield: hit a mine).
+    pub failure: f64,
+    /// Fraction that were truncated without success (ran out of steps).
     pub timeout: f64,
-    /// Σ steps / Σ shortest distance over the successful trials (`None` if none succeeded).
+    /// Mean return: the sum of the task's rewards per episode, averaged over the block.
+    pub mean_return: f64,
+    /// Σ steps / Σ shortest distance over the successful episodes (`None` if none succeeded or
+    /// the task has no shortest path).
     pub normalized_step: Option<f64>,
-    /// Mean of steps / shortest distance over the successful trials.
+    /// Mean of steps / shortest distance over the successful episodes.
     pub normalized_step_mean: Option<f64>,
     /// Steps taken in the block.
     pub steps: u64,
@@ -86,28 +110,44 @@ pub struct BlockStats {
     pub learner: LearnerStats,
 }
 
+/// What greedy play at the end of a run achieved.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct EvalStats {
+    /// Episodes played.
+    pub episodes: u32,
+    /// Mean return.
+    pub mean_return: f64,
+    /// Fraction of episodes that ended in the task's success.
+    pub success: f64,
+}
+
 /// The result of one run.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RunResult {
     /// Run index.
     pub run: u32,
+    /// The task seed of the run ([`run_seeds`]).
+    pub seed: u64,
     /// Its blocks in order.
     pub blocks: Vec<BlockStats>,
-    /// Total steps.
+    /// Total training steps.
     pub steps: u64,
-    /// Seconds of one thread spent in this run.
+    /// Seconds of one thread spent in this run's training.
     pub seconds: f64,
+    /// The greedy evaluation after training, if the experiment asks for one.
+    pub eval: Option<EvalStats>,
 }
 
 #[derive(Default)]
 struct BlockAccumulator {
     trials: u32,
     success: u32,
-    mine: u32,
+    failure: u32,
     timeout: u32,
     success_steps: u64,
     success_distance: u64,
     ratio_sum: f64,
+    return_sum: f64,
     steps: u64,
 }
 
@@ -119,8 +159,9 @@ impl BlockAccumulator {
             first_trial,
             last_trial,
             success: f64::from(self.success) / n,
-            hit_mine: f64::from(self.mine) / n,
+            failure: f64::from(self.failure) / n,
             timeout: f64::from(self.timeout) / n,
+            mean_return: self.return_sum / n,
             normalized_step: has_success
                 .then(|| self.success_steps as f64 / self.success_distance as f64),
             normalized_step_mean: has_success.then(|| self.ratio_sum / f64::from(self.success)),
@@ -141,60 +182,166 @@ pub type RunSnapshot = Option<Result<Option<Vec<u8>>, falcon_core::SnapshotError
 
 /// Runs one run; with `keep`, also returns the snapshot of the learner after the last trial.
 pub fn run_one_keeping(exp: &Experiment, run: u32, keep: bool) -> (RunResult, RunSnapshot) {
-    let start = Instant::now();
-    let (field_seed, agent_seed) = run_seeds(exp.seed, run);
-    let mut env = Minefield::new(exp.field, field_seed).expect("the field config was validated");
-    let mut rng = Pcg32::seed_from_u64(agent_seed);
-    let mut learner = build(&exp.agent).expect("the capacity was validated");
-    let block = exp.block.max(1);
-    let mut blocks = Vec::new();
-    let mut acc = BlockAccumulator::default();
-    let mut total_steps = 0;
-    for trial in 1..=exp.trials {
-        let mut observation = if trial == 1 {
-            env.observation()
+    let (task_seed, agent_seed) = run_seeds(exp.seed, run);
+    with_task(
+        &exp.task,
+        task_seed,
+        Play {
+            exp,
+            run,
+            keep,
+            task_seed,
+            agent_seed,
+        },
+    )
+}
+
+/// One run on the task's type.
+struct Play<'a> {
+    exp: &'a Experiment,
+    run: u32,
+    keep: bool,
+    task_seed: u64,
+    agent_seed: u64,
+}
+
+/// How an episode ended.
+#[derive(Debug, Clone, Copy)]
+struct Episode {
+    success: bool,
+    terminated: bool,
+    steps: u64,
+    ret: f64,
+}
+
+/// Plays one episode on `env` from `reset(seed)`: learning with the learner's policy, or greedy
+/// without learning.
+fn episode<T: Task>(
+    env: &mut T,
+    learner: &mut dyn Learner,
+    seed: Option<u64>,
+    learn: bool,
+    rng: &mut Pcg32,
+    buffers: &mut (Vec<f32>, Vec<f32>),
+) -> Episode {
+    let (state, next_state) = buffers;
+    let observation = env.reset(seed);
+    env.encode(&observation, state);
+    let mut valid = env.valid();
+    learner.begin_trial(env.start_reward());
+    let mut steps = 0;
+    let mut ret = 0.0;
+    loop {
+        let view = View {
+            state: &state[..],
+            valid,
+        };
+        let action = if learn {
+            learner.act(view, rng)
         } else {
-            env.reset(None)
+            learner.act_greedy(view, rng)
         };
-        learner.begin_trial(env.current_reward());
-        let outcome = loop {
-            let action = learner.act(&observation, &mut rng);
-            let step = env.step(action).expect("agents choose valid actions");
-            learner.learn(&step, &mut rng);
-            observation = step.observation;
-            if let Some(outcome) = step.outcome {
-                break outcome;
-            }
-        };
-        learner.end_trial();
-        let steps = u64::from(env.steps());
-        acc.trials += 1;
-        acc.steps += steps;
-        total_steps += steps;
-        match outcome {
-            Outcome::Target => {
-                let sd = u64::from(env.shortest_distance());
-                acc.success += 1;
-                acc.success_steps += steps;
-                acc.success_distance += sd;
-                acc.ratio_sum += steps as f64 / sd.max(1) as f64;
-            }
-            Outcome::Mine => acc.mine += 1,
-            Outcome::Timeout => acc.timeout += 1,
+        let step = env.step(action).expect("agents choose valid actions");
+        steps += 1;
+        ret += step.reward;
+        env.encode(&step.observation, next_state);
+        let success = step.is_done() && env.is_success();
+        if learn {
+            let next = View {
+                state: &next_state[..],
+                valid: step.valid,
+            };
+            let after = match (step.terminated, step.truncated) {
+                (true, _) if success => After::Success,
+                (true, _) => After::Failure,
+                (false, true) => After::Truncated(next),
+                (false, false) => After::Continue(next),
+            };
+            learner.learn(env.falcon_reward(&step), after, rng);
         }
-        if trial % block == 0 || trial == exp.trials {
-            let first = (trial - 1) / block * block + 1;
-            blocks.push(std::mem::take(&mut acc).finish(first, trial, learner.stats()));
+        std::mem::swap(state, next_state);
+        valid = step.valid;
+        if step.is_done() {
+            if learn {
+                learner.end_trial();
+            }
+            return Episode {
+                success,
+                terminated: step.terminated,
+                steps,
+                ret,
+            };
         }
     }
-    let snapshot = keep.then(|| learner.snapshot());
-    let result = RunResult {
-        run,
-        blocks,
-        steps: total_steps,
-        seconds: start.elapsed().as_secs_f64(),
-    };
-    (result, snapshot)
+}
+
+impl WithTask for Play<'_> {
+    type Output = (RunResult, RunSnapshot);
+
+    fn run<T: Task>(self, mut env: T) -> Self::Output {
+        let exp = self.exp;
+        let start = Instant::now();
+        let mut rng = Pcg32::seed_from_u64(self.agent_seed);
+        let mut learner = build(&exp.agent, exp.task.kind()).expect("the agent was validated");
+        let mut buffers = (vec![0.0; T::STATE_DIM], vec![0.0; T::STATE_DIM]);
+        let block = exp.block.max(1);
+        let mut blocks = Vec::new();
+        let mut acc = BlockAccumulator::default();
+        let mut total_steps = 0;
+        for trial in 1..=exp.trials {
+            let seed = (trial == 1).then_some(self.task_seed);
+            let e = episode(&mut env, learner.as_mut(), seed, true, &mut rng, &mut buffers);
+            acc.trials += 1;
+            acc.steps += e.steps;
+            acc.return_sum += e.ret;
+            total_steps += e.steps;
+            if e.success {
+                acc.success += 1;
+                if let Some(sd) = env.shortest_distance() {
+                    let sd = u64::from(sd);
+                    acc.success_steps += e.steps;
+                    acc.success_distance += sd;
+                    acc.ratio_sum += e.steps as f64 / sd.max(1) as f64;
+                }
+            } else if e.terminated {
+                acc.failure += 1;
+            } else {
+                acc.timeout += 1;
+            }
+            if trial % block == 0 || trial == exp.trials {
+                let first = (trial - 1) / block * block + 1;
+                blocks.push(std::mem::take(&mut acc).finish(first, trial, learner.stats()));
+            }
+        }
+        let seconds = start.elapsed().as_secs_f64();
+        let snapshot = self.keep.then(|| learner.snapshot());
+        let eval = (exp.eval_trials > 0).then(|| {
+            let eval_seed = self.task_seed ^ EVAL_SALT;
+            let mut rng = Pcg32::seed_from_u64(eval_seed ^ AGENT_SALT);
+            let (mut success, mut return_sum) = (0u32, 0.0);
+            for k in 0..exp.eval_trials {
+                let seed = (k == 0).then_some(eval_seed);
+                let e = episode(&mut env, learner.as_mut(), seed, false, &mut rng, &mut buffers);
+                success += u32::from(e.success);
+                return_sum += e.ret;
+            }
+            let n = f64::from(exp.eval_trials);
+            EvalStats {
+                episodes: exp.eval_trials,
+                mean_return: return_sum / n,
+                success: f64::from(success) / n,
+            }
+        });
+        let result = RunResult {
+            run: self.run,
+            seed: self.task_seed,
+            blocks,
+            steps: total_steps,
+            seconds,
+            eval,
+        };
+        (result, snapshot)
+    }
 }
 
 /// Runs every run in parallel; `progress` is called once per finished run.
@@ -313,10 +460,12 @@ pub struct BlockSummary {
     pub last_trial: u32,
     /// Success rate (mean over runs).
     pub success: f64,
-    /// Hit-mine rate.
-    pub hit_mine: f64,
+    /// Failure rate (on the minefield: hit a mine).
+    pub failure: f64,
     /// Timeout rate.
     pub timeout: f64,
+    /// Mean return (mean over runs).
+    pub mean_return: f64,
     /// Normalized step (mean over the runs that had a success in the block).
     pub normalized_step: Option<f64>,
     /// Committed nodes at the end of the block.
@@ -327,6 +476,8 @@ pub struct BlockSummary {
     pub nodes_spread: Spread,
     /// Spread of the normalized step across runs.
     pub normalized_step_spread: Option<Spread>,
+    /// Spread of the mean return across runs.
+    pub return_spread: Spread,
     /// Evictions so far (mean over runs).
     pub evictions: f64,
     /// Bounded-rule clamp events so far (mean over runs).
@@ -345,17 +496,20 @@ pub fn summarize(results: &[RunResult]) -> Vec<BlockSummary> {
             let success = spread(&|s| s.success);
             let nodes = spread(&|s| s.learner.nodes as f64);
             let steps = Spread::of(blocks.iter().filter_map(|s| s.normalized_step));
+            let returns = spread(&|s| s.mean_return);
             BlockSummary {
                 first_trial: blocks[0].first_trial,
                 last_trial: blocks[0].last_trial,
                 success: success.mean,
-                hit_mine: spread(&|s| s.hit_mine).mean,
+                failure: spread(&|s| s.failure).mean,
                 timeout: spread(&|s| s.timeout).mean,
+                mean_return: returns.mean,
                 normalized_step: steps.map(|s| s.mean),
                 nodes: nodes.mean,
                 success_spread: success,
                 nodes_spread: nodes,
                 normalized_step_spread: steps,
+                return_spread: returns,
                 evictions: spread(&|s| f64::from(s.learner.evictions)).mean,
                 clamps: spread(&|s| f64::from(s.learner.clamps)).mean,
             }
@@ -447,7 +601,7 @@ mod tests {
                 capacity: 16,
                 scalar: ScalarKind::F32,
             };
-            let snapshot = build(&spec).unwrap().snapshot().unwrap();
+            let snapshot = build(&spec, TaskKind::Minefield).unwrap().snapshot().unwrap();
             match snapshot {
                 Some(bytes) => {
                     assert!(kind.is_falcon(), "{kind:?}");
@@ -460,7 +614,7 @@ mod tests {
                 capacity: CAPACITIES[0] + 1,
                 ..spec
             };
-            assert_eq!(build(&off_menu).is_some(), !kind.is_falcon(), "{kind:?}");
+            assert_eq!(build(&off_menu, TaskKind::Minefield).is_some(), !kind.is_falcon(), "{kind:?}");
         }
     }
 

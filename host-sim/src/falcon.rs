@@ -1,77 +1,72 @@
-//! The FALCON agents on the minefield: one wrapper per kind, a TD-FALCON and an R-FALCON one, at
-//! any number type and capacity. `run` trains them (through [`Learner`]), `eval` plays them
+//! The FALCON agents on any task: one wrapper per kind, a TD-FALCON and an R-FALCON one, at any
+//! shape, number type and capacity. `run` trains them (through [`Learner`]), `eval` plays them
 //! greedily and `inspect` reads their nodes (through [`FalconAgent`]).
 //!
-//! [`new`] builds a fresh agent of an [`AgentSpec`], [`load`] the agent a snapshot holds; both
-//! reach the generic types through the capacity menu ([`crate::agents::instantiate`]). [`valid`]
-//! and [`next_of`] translate the minefield's observations and steps into the core's inputs.
+//! [`new`] builds a fresh agent of an [`AgentSpec`] for a task, [`load`] the agent a snapshot
+//! holds; both reach the generic types through the capacity menu
+//! ([`crate::agents::instantiate`]). [`valid`] and [`next_of`] translate the runner's views into
+//! the core's inputs.
 
 use falcon_core::Snapshot;
 use falcon_core::snapshot::SnapshotKind;
 use falcon_core::{
     ActionSet, Falcon, LearnOutcome, Next, Params, RFalcon, Scalar, SnapshotError, TdFalcon,
 };
-use falcon_tasks::minefield::{ACTIONS, Observation, Outcome, STATE_DIM, Step};
 use rand_pcg::Pcg32;
 
 use crate::agents::{AgentSpec, Instantiate, ScalarKind, instantiate};
-use crate::learner::{Learner, LearnerStats};
+use crate::learner::{After, Learner, LearnerStats, View};
+use crate::task::TaskKind;
 
-/// The moves valid in `observation`, as the core's action set.
-pub fn valid(observation: &Observation) -> ActionSet {
-    ActionSet::from_mask(u32::from(observation.valid))
+/// The actions valid in `view`, as the core's action set.
+pub fn valid(view: View<'_>) -> ActionSet {
+    ActionSet::from_mask(view.valid)
 }
 
-/// What came after a minefield step, as TD-FALCON's [`Next`]: the target is a success, a mine a
-/// failure, a timeout a truncation (the next state bootstraps), anything else a continuation.
-pub fn next_of(step: &Step) -> Next<'_> {
-    let obs = &step.observation;
-    match step.outcome {
-        Some(Outcome::Target) => Next::Success,
-        Some(Outcome::Mine) => Next::Failure,
-        Some(Outcome::Timeout) => Next::Truncated {
-            state: &obs.state,
-            valid: valid(obs),
+/// What followed an action, as TD-FALCON's [`Next`]: a success or a failure is terminal, a
+/// truncation bootstraps from its state, as a continuation does.
+pub fn next_of(after: After<'_>) -> Next<'_> {
+    match after {
+        After::Success => Next::Success,
+        After::Failure => Next::Failure,
+        After::Truncated(v) => Next::Truncated {
+            state: v.state,
+            valid: valid(v),
         },
-        None => Next::Continue {
-            state: &obs.state,
-            valid: valid(obs),
+        After::Continue(v) => Next::Continue {
+            state: v.state,
+            valid: valid(v),
         },
     }
 }
 
-/// A FALCON agent of the minefield's shape, of any number type and capacity: a [`Learner`] for
-/// training, and what greedy play and a description need.
+/// A FALCON agent of any shape, number type and capacity: a [`Learner`] for training and greedy
+/// play, with the fallible start of a trial that `eval` needs.
 pub trait FalconAgent: Learner {
     /// Starts a trial (R-FALCON's r_{t−1}); fails on a reward outside [0, 1].
     fn start_trial(&mut self, start_reward: f32) -> Result<(), falcon_core::Error>;
-    /// The agent's greedy move: no exploration, no learning. R-FALCON's choice is its policy
-    /// (the best action of the winning node, §5), so for it this is its `act`.
-    fn act_greedy(
-        &mut self,
-        observation: &Observation,
-        rng: &mut Pcg32,
-    ) -> Result<usize, falcon_core::Error>;
 }
 
-/// A fresh agent of `spec`; `None` if its kind is a baseline or its capacity is not on the menu.
-pub fn new(spec: &AgentSpec) -> Option<Box<dyn FalconAgent>> {
+/// A fresh agent of `spec` for `task`; `None` if its kind is a baseline or its capacity is not
+/// on the task's menu.
+pub fn new(spec: &AgentSpec, task: TaskKind) -> Option<Box<dyn FalconAgent>> {
     if !spec.kind.is_falcon() {
         return None;
     }
-    instantiate(spec.scalar, spec.capacity, Fresh(spec))
+    instantiate(task, spec.scalar, spec.capacity, Fresh(spec))
 }
 
-/// The agent of kind `kind` that the snapshot `bytes` holds, at number type `scalar` and capacity
-/// `capacity`; `None` if the capacity is not on the menu. A bare network (`SnapshotKind::Network`)
-/// is loaded as R-FALCON, which refuses it.
+/// The agent of kind `kind` that the snapshot `bytes` holds, at the shape of `task`, number type
+/// `scalar` and capacity `capacity`; `None` if the capacity is not on the menu. A bare network
+/// (`SnapshotKind::Network`) is loaded as R-FALCON, which refuses it.
 pub fn load(
+    task: TaskKind,
     scalar: ScalarKind,
     capacity: usize,
     kind: SnapshotKind,
     bytes: &[u8],
 ) -> Option<Result<Box<dyn FalconAgent>, SnapshotError>> {
-    instantiate(scalar, capacity, Loaded { kind, bytes })
+    instantiate(task, scalar, capacity, Loaded { kind, bytes })
 }
 
 /// [`new`] at the menu's types.
@@ -80,10 +75,12 @@ struct Fresh<'a>(&'a AgentSpec);
 impl Instantiate for Fresh<'_> {
     type Output = Box<dyn FalconAgent>;
 
-    fn run<S: Scalar + Send + 'static, const CAP: usize>(self) -> Self::Output {
+    fn run<S: Scalar + Send + 'static, const D: usize, const A: usize, const CAP: usize>(
+        self,
+    ) -> Self::Output {
         let spec = self.0;
         match spec.kind.td_rule() {
-            None => Box::new(Reactive::<S, CAP> {
+            None => Box::new(Reactive::<S, D, A, CAP> {
                 agent: Box::new(RFalcon::new(&spec.config)),
                 merges: 0,
             }),
@@ -91,7 +88,7 @@ impl Instantiate for Fresh<'_> {
                 let mut params: Params = *spec.config.params();
                 params.td.rule = rule;
                 let config = params.check().expect("the rule does not affect validity");
-                Box::new(Td::<S, CAP> {
+                Box::new(Td::<S, D, A, CAP> {
                     agent: Box::new(TdFalcon::new(&config)),
                     merges: 0,
                 })
@@ -109,13 +106,15 @@ struct Loaded<'a> {
 impl Instantiate for Loaded<'_> {
     type Output = Result<Box<dyn FalconAgent>, SnapshotError>;
 
-    fn run<S: Scalar + Send + 'static, const CAP: usize>(self) -> Self::Output {
+    fn run<S: Scalar + Send + 'static, const D: usize, const A: usize, const CAP: usize>(
+        self,
+    ) -> Self::Output {
         Ok(match self.kind {
-            SnapshotKind::TdFalcon => Box::new(Td::<S, CAP> {
+            SnapshotKind::TdFalcon => Box::new(Td::<S, D, A, CAP> {
                 agent: Box::new(TdFalcon::load(self.bytes)?),
                 merges: 0,
             }),
-            SnapshotKind::RFalcon | SnapshotKind::Network => Box::new(Reactive::<S, CAP> {
+            SnapshotKind::RFalcon | SnapshotKind::Network => Box::new(Reactive::<S, D, A, CAP> {
                 agent: Box::new(RFalcon::load(self.bytes)?),
                 merges: 0,
             }),
@@ -124,26 +123,33 @@ impl Instantiate for Loaded<'_> {
 }
 
 /// A TD-FALCON agent and the number of patterns its capacity policy merged.
-struct Td<S: Scalar, const CAP: usize> {
-    agent: Box<TdFalcon<S, STATE_DIM, ACTIONS, CAP>>,
+struct Td<S: Scalar, const D: usize, const A: usize, const CAP: usize> {
+    agent: Box<TdFalcon<S, D, A, CAP>>,
     merges: u32,
 }
 
-impl<S: Scalar + Send, const CAP: usize> Learner for Td<S, CAP> {
+impl<S: Scalar + Send, const D: usize, const A: usize, const CAP: usize> Learner
+    for Td<S, D, A, CAP>
+{
     fn begin_trial(&mut self, _start_reward: f32) {}
 
-    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize {
+    fn act(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
         self.agent
-            .act(&observation.state, valid(observation), rng)
-            .expect("the minefield gives valid input")
+            .act(view.state, valid(view), rng)
+            .expect("the tasks give valid input")
     }
 
-    fn learn(&mut self, step: &Step, rng: &mut Pcg32) {
-        let next = next_of(step);
+    fn act_greedy(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
+        self.agent
+            .act_greedy(view.state, valid(view), rng)
+            .expect("the tasks give valid input")
+    }
+
+    fn learn(&mut self, reward: f32, after: After<'_>, rng: &mut Pcg32) {
         let report = self
             .agent
-            .learn(step.reward, next, rng)
-            .expect("the minefield gives valid input");
+            .learn(reward, next_of(after), rng)
+            .expect("the tasks give valid input");
         if let LearnOutcome::Merged { .. } = report.outcome {
             self.merges = self.merges.saturating_add(1);
         }
@@ -164,44 +170,45 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Td<S, CAP> {
     }
 }
 
-impl<S: Scalar + Send, const CAP: usize> FalconAgent for Td<S, CAP> {
+impl<S: Scalar + Send, const D: usize, const A: usize, const CAP: usize> FalconAgent
+    for Td<S, D, A, CAP>
+{
     fn start_trial(&mut self, _start_reward: f32) -> Result<(), falcon_core::Error> {
         Ok(())
-    }
-
-    fn act_greedy(
-        &mut self,
-        observation: &Observation,
-        rng: &mut Pcg32,
-    ) -> Result<usize, falcon_core::Error> {
-        self.agent
-            .act_greedy(&observation.state, valid(observation), rng)
     }
 }
 
 /// An R-FALCON agent and the number of patterns its capacity policy merged.
-struct Reactive<S: Scalar, const CAP: usize> {
-    agent: Box<RFalcon<S, STATE_DIM, ACTIONS, CAP>>,
+struct Reactive<S: Scalar, const D: usize, const A: usize, const CAP: usize> {
+    agent: Box<RFalcon<S, D, A, CAP>>,
     merges: u32,
 }
 
-impl<S: Scalar + Send, const CAP: usize> Learner for Reactive<S, CAP> {
+impl<S: Scalar + Send, const D: usize, const A: usize, const CAP: usize> Learner
+    for Reactive<S, D, A, CAP>
+{
     fn begin_trial(&mut self, start_reward: f32) {
         self.agent
             .begin_trial(start_reward)
             .expect("rewards lie in [0, 1]");
     }
 
-    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize {
+    fn act(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
         self.agent
-            .act(&observation.state, valid(observation), rng)
-            .expect("the minefield gives valid input")
+            .act(view.state, valid(view), rng)
+            .expect("the tasks give valid input")
     }
 
-    fn learn(&mut self, step: &Step, _rng: &mut Pcg32) {
+    /// R-FALCON's choice is its policy (the best action of the winning node, §5): its greedy
+    /// move is its move.
+    fn act_greedy(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
+        self.act(view, rng)
+    }
+
+    fn learn(&mut self, reward: f32, after: After<'_>, _rng: &mut Pcg32) {
         let report = self
             .agent
-            .learn(step.reward, step.terminated)
+            .learn(reward, after.is_terminal())
             .expect("rewards lie in [0, 1]");
         if let Some(LearnOutcome::Merged { .. }) = report.outcome {
             self.merges = self.merges.saturating_add(1);
@@ -221,23 +228,17 @@ impl<S: Scalar + Send, const CAP: usize> Learner for Reactive<S, CAP> {
     }
 }
 
-impl<S: Scalar + Send, const CAP: usize> FalconAgent for Reactive<S, CAP> {
+impl<S: Scalar + Send, const D: usize, const A: usize, const CAP: usize> FalconAgent
+    for Reactive<S, D, A, CAP>
+{
     fn start_trial(&mut self, start_reward: f32) -> Result<(), falcon_core::Error> {
         self.agent.begin_trial(start_reward)
-    }
-
-    fn act_greedy(
-        &mut self,
-        observation: &Observation,
-        rng: &mut Pcg32,
-    ) -> Result<usize, falcon_core::Error> {
-        self.agent.act(&observation.state, valid(observation), rng)
     }
 }
 
 /// The counters of a FALCON agent's network, with its clamp events and merges.
-fn network_stats<S: Scalar, const CAP: usize>(
-    net: &Falcon<S, STATE_DIM, ACTIONS, CAP>,
+fn network_stats<S: Scalar, const D: usize, const A: usize, const CAP: usize>(
+    net: &Falcon<S, D, A, CAP>,
     clamps: u32,
     merges: u32,
 ) -> LearnerStats {
@@ -264,13 +265,15 @@ fn snapshot_bytes(
 #[cfg(test)]
 mod tests {
     use falcon_core::Config;
-    use falcon_tasks::minefield::{Config as FieldConfig, Minefield};
+    use falcon_tasks::minefield::{
+        ACTIONS, Config as FieldConfig, Minefield, Observation, Outcome, STATE_DIM,
+    };
     use fixed::types::I16F16;
     use rand_core::SeedableRng;
 
     use super::*;
     use crate::agents::AgentKind;
-    use crate::learner::testing::{Call, play_calls};
+    use crate::learner::testing::{Call, after, play_calls, view};
 
     const CAP: usize = 16;
     const TRIALS: u32 = 60;
@@ -300,8 +303,8 @@ mod tests {
         play(seed, |call, rng| {
             match call {
                 Call::Begin(r) => learner.begin_trial(r),
-                Call::Act(obs) => return learner.act(obs, rng),
-                Call::Learn(step) => learner.learn(step, rng),
+                Call::Act(obs) => return learner.act(view(obs), rng),
+                Call::Learn(step) => learner.learn(step.reward, after(step), rng),
                 Call::End => learner.end_trial(),
             }
             0
@@ -402,6 +405,11 @@ mod tests {
         moves
     }
 
+    /// A fresh agent on the minefield.
+    fn new_agent(spec: &AgentSpec) -> Option<Box<dyn FalconAgent>> {
+        new(spec, TaskKind::Minefield)
+    }
+
     fn config_with(rule: falcon_core::TdRule) -> Config {
         let mut p = Params::delayed_reward();
         p.td.rule = rule;
@@ -414,7 +422,7 @@ mod tests {
     #[test]
     fn the_td_wrapper_is_the_core_agent() {
         let kind = AgentKind::S;
-        let mut learner = new(&spec(kind, Params::delayed_reward(), ScalarKind::Fixed)).unwrap();
+        let mut learner = new_agent(&spec(kind, Params::delayed_reward(), ScalarKind::Fixed)).unwrap();
         let moves = train(learner.as_mut(), 5);
         let config = config_with(kind.td_rule().unwrap());
         let mut core = Box::new(TdFalcon::<I16F16, STATE_DIM, ACTIONS, CAP>::new(&config));
@@ -435,7 +443,7 @@ mod tests {
         let bytes = learner.snapshot().unwrap().unwrap();
         let mut buf = vec![0; core.snapshot_len()];
         assert_eq!(bytes, core.save(&mut buf).unwrap());
-        let mut loaded = load(ScalarKind::Fixed, CAP, SnapshotKind::TdFalcon, &bytes)
+        let mut loaded = load(TaskKind::Minefield, ScalarKind::Fixed, CAP, SnapshotKind::TdFalcon, &bytes)
             .unwrap()
             .unwrap();
         // The loaded agent holds what was saved: nodes, counters, ε and the TD counters.
@@ -445,19 +453,19 @@ mod tests {
             0,
             "a loaded agent has merged nothing yet"
         );
-        let played = greedy(|o, rng| loaded.act_greedy(o, rng).unwrap());
+        let played = greedy(|o, rng| loaded.act_greedy(view(o), rng));
         assert_eq!(
             played,
             greedy(|o, rng| core.act_greedy(&o.state, mask(o), rng).unwrap())
         );
-        assert!(load(ScalarKind::Fixed, CAP + 1, SnapshotKind::TdFalcon, &bytes).is_none());
+        assert!(load(TaskKind::Minefield, ScalarKind::Fixed, CAP + 1, SnapshotKind::TdFalcon, &bytes).is_none());
         assert!(
-            load(ScalarKind::F32, CAP, SnapshotKind::TdFalcon, &bytes)
+            load(TaskKind::Minefield, ScalarKind::F32, CAP, SnapshotKind::TdFalcon, &bytes)
                 .unwrap()
                 .is_err()
         );
         assert!(
-            load(ScalarKind::Fixed, CAP, SnapshotKind::RFalcon, &bytes)
+            load(TaskKind::Minefield, ScalarKind::Fixed, CAP, SnapshotKind::RFalcon, &bytes)
                 .unwrap()
                 .is_err()
         );
@@ -468,7 +476,7 @@ mod tests {
     #[test]
     fn the_reactive_wrapper_is_the_core_agent() {
         let params = Params::immediate_reward();
-        let mut learner = new(&spec(AgentKind::R, params, ScalarKind::F32)).unwrap();
+        let mut learner = new_agent(&spec(AgentKind::R, params, ScalarKind::F32)).unwrap();
         let moves = train(learner.as_mut(), 9);
         let mut core = Box::new(RFalcon::<f32, STATE_DIM, ACTIONS, CAP>::new(
             &params.check().unwrap(),
@@ -485,11 +493,11 @@ mod tests {
         let bytes = learner.snapshot().unwrap().unwrap();
         let mut buf = vec![0; core.snapshot_len()];
         assert_eq!(bytes, core.save(&mut buf).unwrap());
-        let mut loaded = load(ScalarKind::F32, CAP, SnapshotKind::RFalcon, &bytes)
+        let mut loaded = load(TaskKind::Minefield, ScalarKind::F32, CAP, SnapshotKind::RFalcon, &bytes)
             .unwrap()
             .unwrap();
         assert_eq!(loaded.snapshot().unwrap().unwrap(), bytes);
-        let played = greedy(|o, rng| loaded.act_greedy(o, rng).unwrap());
+        let played = greedy(|o, rng| loaded.act_greedy(view(o), rng));
         assert_eq!(
             played,
             greedy(|o, rng| core.act(&o.state, mask(o), rng).unwrap())
@@ -497,7 +505,7 @@ mod tests {
         let mut buf = vec![0; core.network().snapshot_len()];
         let network = core.network().save(&mut buf).unwrap();
         assert!(
-            load(ScalarKind::F32, CAP, SnapshotKind::Network, network)
+            load(TaskKind::Minefield, ScalarKind::F32, CAP, SnapshotKind::Network, network)
                 .unwrap()
                 .is_err(),
             "a bare network is no agent"
@@ -512,6 +520,6 @@ mod tests {
         );
         assert!(learner.start_trial(2.0).is_err());
         assert!(learner.start_trial(0.5).is_ok());
-        assert!(new(&spec(AgentKind::Tabular, params, ScalarKind::F32)).is_none());
+        assert!(new_agent(&spec(AgentKind::Tabular, params, ScalarKind::F32)).is_none());
     }
 }

@@ -1,11 +1,13 @@
-//! What the experiment runner drives: a minefield learner one step at a time, and the counters it
-//! reports.
+//! What the experiment runner drives: a learner one step at a time, on any task, and the
+//! counters it reports.
 //!
 //! Every agent the simulator runs, the FALCON wrappers (`crate::falcon`) and the baselines
 //! (`crate::baselines`), implements [`Learner`]; the runner (`crate::experiment`) sees nothing
-//! else. This module is the bottom of the crate: it imports none of the crate's modules.
+//! else. A learner senses FALCON's encoded state of the task ([`View`]: values in `[0, 1]` and
+//! the valid actions) and learns from a reward in `[0, 1]` and what followed ([`After`]); the
+//! task (`crate::task`) turns its observations and rewards into these. This module is the bottom
+//! of the crate: it imports none of the crate's modules.
 
-use falcon_tasks::minefield::{Observation, Step};
 use rand_pcg::Pcg32;
 
 /// Counters a learner reports at the end of a block.
@@ -23,20 +25,67 @@ pub struct LearnerStats {
     pub merges: u32,
 }
 
-/// A minefield learner, one step at a time.
+/// What a learner senses: the encoded state and the valid actions (bit `a` for action `a`,
+/// never 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View<'a> {
+    /// The state, every value in `[0, 1]`.
+    pub state: &'a [f32],
+    /// The valid actions.
+    pub valid: u32,
+}
+
+impl View<'_> {
+    /// Whether action `a` is valid.
+    pub fn is_valid(&self, a: usize) -> bool {
+        a < 32 && self.valid & (1 << a) != 0
+    }
+}
+
+/// What followed an action.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum After<'a> {
+    /// The episode goes on in this state.
+    Continue(View<'a>),
+    /// The episode was cut by its step limit in this state: not terminal, values bootstrap.
+    Truncated(View<'a>),
+    /// The episode ended in the task's success.
+    Success,
+    /// The episode ended in a failure.
+    Failure,
+}
+
+impl<'a> After<'a> {
+    /// The next state, unless the episode ended in a state of the task.
+    pub fn next(&self) -> Option<View<'a>> {
+        match *self {
+            Self::Continue(v) | Self::Truncated(v) => Some(v),
+            Self::Success | Self::Failure => None,
+        }
+    }
+
+    /// Whether the episode ended in a state of the task (success or failure).
+    pub fn is_terminal(&self) -> bool {
+        self.next().is_none()
+    }
+}
+
+/// A learner, one step at a time.
 ///
-/// The runner calls, per trial, [`begin_trial`](Self::begin_trial), then [`act`](Self::act) and
-/// [`learn`](Self::learn) once per move until the trial ends, then
-/// [`end_trial`](Self::end_trial). All randomness comes from the `Pcg32` passed in, so a run is a
-/// function of its seeds.
+/// The runner calls, per episode, [`begin_trial`](Self::begin_trial), then [`act`](Self::act)
+/// and [`learn`](Self::learn) once per step until the episode ends, then
+/// [`end_trial`](Self::end_trial). Greedy evaluation calls [`act_greedy`](Self::act_greedy)
+/// only. All randomness comes from the `Pcg32` passed in, so a run is a function of its seeds.
 pub trait Learner: Send {
-    /// A trial starts at the current position of `env_reward` value (R-FALCON's r_{t−1}).
+    /// An episode starts in a state of reward value `start_reward` (R-FALCON's r_{t−1}).
     fn begin_trial(&mut self, start_reward: f32);
-    /// Chooses a move in `observation`.
-    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize;
-    /// Learns from the step the move produced.
-    fn learn(&mut self, step: &Step, rng: &mut Pcg32);
-    /// A trial ended.
+    /// Chooses an action, exploring as the learner's policy says.
+    fn act(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize;
+    /// The learner's best action: no exploration, no learning (ties may still draw from `rng`).
+    fn act_greedy(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize;
+    /// Learns from the reward (in `[0, 1]`) of the last action and what followed it.
+    fn learn(&mut self, reward: f32, after: After<'_>, rng: &mut Pcg32);
+    /// An episode ended.
     fn end_trial(&mut self);
     /// Node count and counters.
     fn stats(&self) -> LearnerStats;
@@ -47,14 +96,32 @@ pub trait Learner: Send {
     }
 }
 
-/// Trial loops for the tests: the runner's protocol (`crate::experiment`) without its
-/// statistics.
+/// Trial loops for the tests: the runner's protocol (`crate::experiment`) on the minefield,
+/// without its statistics.
 #[cfg(test)]
 pub(crate) mod testing {
-    use falcon_tasks::minefield::{Minefield, Observation, Step};
+    use falcon_tasks::minefield::{Minefield, Observation, Outcome, Step};
     use rand_pcg::Pcg32;
 
-    use super::Learner;
+    use super::{After, Learner, View};
+
+    /// The view of a minefield observation.
+    pub(crate) fn view(observation: &Observation) -> View<'_> {
+        View {
+            state: &observation.state,
+            valid: u32::from(observation.valid),
+        }
+    }
+
+    /// What followed a minefield step.
+    pub(crate) fn after(step: &Step) -> After<'_> {
+        match step.outcome {
+            Some(Outcome::Target) => After::Success,
+            Some(Outcome::Mine) => After::Failure,
+            Some(Outcome::Timeout) => After::Truncated(view(&step.observation)),
+            None => After::Continue(view(&step.observation)),
+        }
+    }
 
     /// What the trial loop asks of an agent.
     pub(crate) enum Call<'a> {
@@ -110,8 +177,8 @@ pub(crate) mod testing {
         play_calls(env, rng, trials, |call, rng| {
             match call {
                 Call::Begin(r) => agent.begin_trial(r),
-                Call::Act(obs) => return agent.act(obs, rng),
-                Call::Learn(step) => agent.learn(step, rng),
+                Call::Act(obs) => return agent.act(view(obs), rng),
+                Call::Learn(step) => agent.learn(step.reward, after(step), rng),
                 Call::End => agent.end_trial(),
             }
             0

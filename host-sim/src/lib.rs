@@ -7,6 +7,8 @@
 //!
 //! - [`error`]: the one-line error of every fallible operation;
 //! - [`learner`]: the [`Learner`](learner::Learner) trait the runner drives, and its counters;
+//! - [`task`]: the tasks (the minefield and Gymnasium's control tasks) and what the runner
+//!   needs of them beyond `falcon_tasks::env::Env`;
 //! - [`agents`]: the agent kinds, number types and agent spec, and the capacity menu
 //!   ([`agents::instantiate`]) that turns a runtime scalar and capacity into the generic types;
 //! - [`options`]: the reward setting and the open options (`docs/algorithm.md` §9) as the command line names
@@ -42,3 +44,4 @@ pub mod persist;
 pub mod plot;
 pub mod report;
 pub mod sweep;
+pub mod task;

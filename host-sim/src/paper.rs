@@ -22,6 +22,7 @@ use crate::error::Error;
 use crate::experiment::{self, BlockSummary, Experiment, RunResult, mean_success};
 use crate::options::Reward;
 use crate::report::{self, Curve, Timing};
+use crate::task::TaskKind;
 
 /// The results of one agent in one setting.
 #[derive(Debug, Clone)]
@@ -208,6 +209,7 @@ fn find(entries: &[Entry], kind: AgentKind, reward: Reward) -> Option<&Entry> {
 }
 
 fn markdown(p: &Experiment, entries: &[Entry], figures: &[String]) -> String {
+    let field = p.task.field().expect("the paper's experiments run on the minefield");
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -223,10 +225,10 @@ fn markdown(p: &Experiment, entries: &[Entry], figures: &[String]) -> String {
         p.seed,
         p.block,
         p.agent.capacity,
-        p.field.size,
-        p.field.size,
-        p.field.mines,
-        p.field.max_steps
+        field.size,
+        field.size,
+        field.mines,
+        field.max_steps
     );
     for reward in [Reward::Immediate, Reward::Delayed] {
         results_table(&mut s, entries, reward);
@@ -500,7 +502,7 @@ impl BaselineEntry {
             },
             runs_reaching,
             runs: results.len(),
-            size: model_size(kind, config),
+            size: model_size(kind, config, TaskKind::Minefield),
         }
     }
 }
@@ -603,6 +605,7 @@ mod tests {
     use falcon_tasks::minefield::Config as FieldConfig;
 
     use super::*;
+    use crate::task::TaskSpec;
     use crate::agents::{AgentSpec, ScalarKind};
 
     fn exp(kind: AgentKind, reward: Reward, trials: u32) -> Experiment {
@@ -613,14 +616,15 @@ mod tests {
                 capacity: 256,
                 scalar: ScalarKind::F32,
             },
-            field: FieldConfig {
+            task: TaskSpec::Minefield(FieldConfig {
                 reward: reward.scheme(),
                 ..FieldConfig::PAPER
-            },
+            }),
             trials,
             runs: 2,
             seed: 3,
             block: 10,
+            eval_trials: 0,
         }
     }
 
@@ -656,7 +660,7 @@ mod tests {
             assert_eq!((baseline.runs, baseline.entry.blocks.len()), (2, 4));
             assert_eq!(
                 baseline.size,
-                model_size(AgentKind::Tabular, &e.agent.config)
+                model_size(AgentKind::Tabular, &e.agent.config, TaskKind::Minefield)
             );
             baselines.push(baseline);
         }

@@ -34,7 +34,10 @@ use rand_pcg::Pcg32;
 
 use crate::agents::{CAPACITIES, ScalarKind};
 use crate::error::Error;
+use crate::experiment::EVAL_SALT;
 use crate::falcon::{self, FalconAgent};
+use crate::learner::View;
+use crate::task::TaskKind;
 use crate::report;
 
 /// The largest file `load_agent` reads: a snapshot of the largest capacity of the menu.
@@ -45,9 +48,6 @@ pub const MAX_FILE_LEN: usize =
 /// built on the stack before it is boxed.
 const LOAD_STACK: usize = 64 << 20;
 
-/// Mixed into the `eval` seed, so that `eval --seed S` does not replay the minefields of a
-/// training run with `--seed S`.
-const EVAL_SALT: u64 = 0x5EED_E7A1_0000_0000;
 
 /// Writes snapshot `bytes` to `path` atomically, after checking that they load.
 pub fn save_file(path: &Path, bytes: &[u8]) -> Result<SnapshotInfo, Error> {
@@ -111,7 +111,9 @@ pub fn load_agent(bytes: &[u8]) -> Result<(SnapshotInfo, Box<dyn FalconAgent>), 
         _ => None,
     };
     let agent = scalar
-        .and_then(|scalar| falcon::load(scalar, capacity, info.kind, bytes))
+        .and_then(|scalar| {
+            falcon::load(TaskKind::Minefield, scalar, capacity, info.kind, bytes)
+        })
         .ok_or_else(|| Error::run(format!("capacity {capacity} is not compiled in")))??;
     Ok((info, agent))
 }
@@ -183,7 +185,11 @@ pub fn evaluate(
         };
         agent.start_trial(env.current_reward())?;
         let outcome = loop {
-            let action = agent.act_greedy(&observation, &mut rng)?;
+            let view = View {
+                state: &observation.state,
+                valid: u32::from(observation.valid),
+            };
+            let action = agent.act_greedy(view, &mut rng);
             let step = env.step(action)?;
             observation = step.observation;
             if let Some(outcome) = step.outcome {
@@ -524,6 +530,8 @@ mod tests {
     }
     use falcon_core::Snapshot;
 
+    use crate::learner::testing::{after, view};
+
     /// A snapshot whose capacity is not on the menu loads at the smallest capacity of the menu
     /// that holds its nodes, and decides as the saved agent.
     #[test]
@@ -535,11 +543,11 @@ mod tests {
         let mut obs = env.observation();
         while agent.network().len() <= CAPACITIES[0] {
             let a = agent
-                .act(&obs.state, falcon::valid(&obs), &mut rng)
+                .act(&obs.state, falcon::valid(view(&obs)), &mut rng)
                 .unwrap();
             let step = env.step(a).unwrap();
             agent
-                .learn(step.reward, falcon::next_of(&step), &mut rng)
+                .learn(step.reward, falcon::next_of(after(&step)), &mut rng)
                 .unwrap();
             obs = if step.outcome.is_some() {
                 agent.end_trial();
@@ -556,8 +564,8 @@ mod tests {
         let (mut a, mut b) = (Pcg32::seed_from_u64(1), Pcg32::seed_from_u64(1));
         for _ in 0..200 {
             let obs = env.observation();
-            let greedy = agent.act_greedy(&obs.state, falcon::valid(&obs), &mut a);
-            let move_ = loaded.act_greedy(&obs, &mut b).unwrap();
+            let greedy = agent.act_greedy(&obs.state, falcon::valid(view(&obs)), &mut a);
+            let move_ = loaded.act_greedy(view(&obs), &mut b);
             assert_eq!(move_, greedy.unwrap());
             if env.step(move_).unwrap().outcome.is_some() {
                 env.reset(None);

@@ -21,6 +21,7 @@ use serde_json::{Value, json};
 
 use crate::error::Error;
 use crate::experiment::{BlockSummary, Experiment, RunResult};
+use crate::task::{Optimum, TaskKind};
 pub use crate::file::{is_special, write_atomic};
 use crate::options::Reward;
 use crate::plot::{Chart, Point, Series};
@@ -49,16 +50,19 @@ impl Timing {
     }
 }
 
-/// The block table as text, one row per block.
-pub fn table(blocks: &[BlockSummary]) -> String {
+/// The block table as text, one row per block, with the columns of `task`: the minefield's
+/// failure is a hit mine and it has a normalized step; every task has a mean return.
+pub fn table(blocks: &[BlockSummary], task: TaskKind) -> String {
+    let minefield = task == TaskKind::Minefield;
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:>11}  {:>27}  {:>8}  {:>8}  {:>9}  {:>20}",
+        "{:>11}  {:>27}  {:>8}  {:>8}  {:>9}  {:>9}  {:>20}",
         "trials",
         "success ±95% CI [min-max]",
-        "hit-mine",
+        if minefield { "hit-mine" } else { "failure" },
         "timeout",
+        "return",
         "norm.step",
         "nodes [min-max]"
     );
@@ -72,18 +76,59 @@ pub fn table(blocks: &[BlockSummary]) -> String {
             .map_or_else(|| "    -".to_string(), |h| format!("±{:>4.1}", 100.0 * h));
         let _ = writeln!(
             out,
-            "{:>5}-{:<5}  {:>6.1}% {ci} [{:>5.1}-{:>5.1}]  {:>7.1}%  {:>7.1}%  {:>9}  {:>7.1} [{:>4.0}-{:>4.0}]",
+            "{:>5}-{:<5}  {:>6.1}% {ci} [{:>5.1}-{:>5.1}]  {:>7.1}%  {:>7.1}%  {:>9.2}  {:>9}  {:>7.1} [{:>4.0}-{:>4.0}]",
             b.first_trial,
             b.last_trial,
             100.0 * b.success,
             100.0 * b.success_spread.min,
             100.0 * b.success_spread.max,
-            100.0 * b.hit_mine,
+            100.0 * b.failure,
             100.0 * b.timeout,
+            b.mean_return,
             step,
             b.nodes,
             b.nodes_spread.min,
             b.nodes_spread.max,
+        );
+    }
+    out
+}
+
+/// The lines of the greedy evaluation under the table (empty without one): each run's mean
+/// return and success, their mean, and the optimum of a discrete task beside them.
+pub fn eval_text(results: &[RunResult], optimum: Option<Optimum>) -> String {
+    let evals: Vec<_> = results.iter().filter_map(|r| r.eval.map(|e| (r.run, e))).collect();
+    let mut out = String::new();
+    let Some((_, first)) = evals.first() else {
+        return out;
+    };
+    let _ = writeln!(
+        out,
+        "greedy evaluation, {} episodes per run:",
+        first.episodes
+    );
+    for (run, e) in &evals {
+        let _ = writeln!(
+            out,
+            "  run {:>2}: mean return {:>9.3}, success {:>6.1}%",
+            run + 1,
+            e.mean_return,
+            100.0 * e.success
+        );
+    }
+    let n = evals.len() as f64;
+    let _ = writeln!(
+        out,
+        "  mean:   mean return {:>9.3}, success {:>6.1}%",
+        evals.iter().map(|(_, e)| e.mean_return).sum::<f64>() / n,
+        100.0 * evals.iter().map(|(_, e)| e.success).sum::<f64>() / n
+    );
+    if let Some(o) = optimum {
+        let _ = writeln!(
+            out,
+            "  optimum (value iteration): mean return {:>9.3}, success {:>6.1}%",
+            o.mean_return,
+            100.0 * o.success
         );
     }
     out
@@ -100,14 +145,16 @@ pub fn throughput(t: &Timing) -> String {
     )
 }
 
-/// One block as a JSON object.
-fn block_json(b: &BlockSummary) -> Value {
-    json!({
+/// One block as a JSON object. The minefield's blocks also carry `hit_mine` (its failure) under
+/// the name the paper's reports use.
+fn block_json(b: &BlockSummary, task: TaskKind) -> Value {
+    let mut block = json!({
         "first_trial": b.first_trial,
         "last_trial": b.last_trial,
         "success": b.success,
-        "hit_mine": b.hit_mine,
+        "failure": b.failure,
         "timeout": b.timeout,
+        "mean_return": b.mean_return,
         "normalized_step": b.normalized_step,
         "nodes": b.nodes,
         "success_min": b.success_spread.min,
@@ -119,18 +166,57 @@ fn block_json(b: &BlockSummary) -> Value {
         "nodes_max": b.nodes_spread.max,
         "evictions": b.evictions,
         "clamps": b.clamps,
-    })
+    });
+    if task == TaskKind::Minefield {
+        block["hit_mine"] = json!(b.failure);
+    }
+    block
 }
 
-/// The whole JSON document.
-pub fn to_json(config: Value, blocks: &[BlockSummary], timing: &Timing) -> Value {
-    json!({
+/// The whole JSON document of a run: the configuration, the blocks averaged over runs, each
+/// run's own blocks (`runs`), the greedy evaluation of each run (`eval`, when the experiment
+/// had one), the optimum of a discrete task (`optimal`, its `return` and `success`, from
+/// value iteration) and the timing.
+pub fn to_json(
+    config: Value,
+    task: TaskKind,
+    results: &[RunResult],
+    optimal: Option<Optimum>,
+    timing: &Timing,
+) -> Value {
+    let blocks = crate::experiment::summarize(results);
+    let mut doc = json!({
         "config": config,
-        "blocks": blocks.iter().map(block_json).collect::<Vec<_>>(),
+        "blocks": blocks.iter().map(|b| block_json(b, task)).collect::<Vec<_>>(),
+        "runs": results.iter().map(|r| json!({
+            "run": r.run,
+            "seed": r.seed,
+            "blocks": r.blocks,
+        })).collect::<Vec<_>>(),
         "steps": timing.steps,
         "seconds": timing.seconds,
         "us_per_step": timing.us_per_step,
-    })
+    });
+    if results.iter().any(|r| r.eval.is_some()) {
+        doc["eval"] = results
+            .iter()
+            .filter_map(|r| {
+                r.eval.map(|e| {
+                    json!({
+                        "run": r.run,
+                        "episodes": e.episodes,
+                        "mean_return": e.mean_return,
+                        "success": e.success,
+                    })
+                })
+            })
+            .collect();
+    }
+    if let Some(o) = optimal {
+        doc["optimal_return"] = json!(o.mean_return);
+        doc["optimal_success"] = json!(o.success);
+    }
+    doc
 }
 
 /// The version of the JSON documents' layout: raised when a key changes meaning or goes away.
@@ -168,7 +254,9 @@ pub fn config_json(exp: &Experiment, reward: Reward) -> Value {
         "block": exp.block,
         "capacity": exp.agent.capacity,
         "scalar": exp.agent.scalar,
-        "field": field_json(&exp.field),
+        "task": exp.task.kind(),
+        "field": exp.task.field().map(field_json),
+        "eval_trials": exp.eval_trials,
         "params": exp.agent.config.params(),
     })
 }
@@ -176,7 +264,7 @@ pub fn config_json(exp: &Experiment, reward: Reward) -> Value {
 /// The blocks as CSV with a header line.
 pub fn to_csv(blocks: &[BlockSummary]) -> String {
     let mut out = String::from(
-        "first_trial,last_trial,success,success_min,success_max,success_ci95,hit_mine,timeout,normalized_step,nodes,nodes_min,nodes_max,evictions,clamps\n",
+        "first_trial,last_trial,success,success_min,success_max,success_ci95,failure,timeout,mean_return,normalized_step,nodes,nodes_min,nodes_max,evictions,clamps\n",
     );
     for b in blocks {
         let step = b
@@ -184,7 +272,7 @@ pub fn to_csv(blocks: &[BlockSummary]) -> String {
             .map_or_else(String::new, |s| s.to_string());
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             b.first_trial,
             b.last_trial,
             b.success,
@@ -193,8 +281,9 @@ pub fn to_csv(blocks: &[BlockSummary]) -> String {
             b.success_spread
                 .ci95
                 .map_or_else(String::new, |h| h.to_string()),
-            b.hit_mine,
+            b.failure,
             b.timeout,
+            b.mean_return,
             step,
             b.nodes,
             b.nodes_spread.min,
@@ -311,19 +400,31 @@ pub enum Curve {
     Success,
     /// Normalized step.
     NormalizedStep,
+    /// Mean return.
+    Return,
     /// Committed nodes.
     Nodes,
 }
 
 impl Curve {
-    /// All three, in the order of the paper's figures.
+    /// The minefield's three, in the order of the paper's figures.
     pub const ALL: [Curve; 3] = [Self::Success, Self::NormalizedStep, Self::Nodes];
+
+    /// The three curves of `task`: the minefield's [`Curve::ALL`]; on the other tasks, which
+    /// have no shortest path, the mean return in place of the normalized step.
+    pub fn of(task: TaskKind) -> [Curve; 3] {
+        match task {
+            TaskKind::Minefield => Self::ALL,
+            _ => [Self::Success, Self::Return, Self::Nodes],
+        }
+    }
 
     /// The axis title.
     pub fn label(self) -> &'static str {
         match self {
             Self::Success => "success rate (%)",
             Self::NormalizedStep => "normalized step",
+            Self::Return => "mean return",
             Self::Nodes => "committed category nodes",
         }
     }
@@ -333,6 +434,7 @@ impl Curve {
         match self {
             Self::Success => "success",
             Self::NormalizedStep => "normalized-step",
+            Self::Return => "return",
             Self::Nodes => "nodes",
         }
     }
@@ -357,6 +459,12 @@ impl Curve {
             Self::NormalizedStep => b
                 .normalized_step_spread
                 .map(|s| Point::with_spread(x, s.mean, s.min, s.max)),
+            Self::Return => Some(Point::with_spread(
+                x,
+                b.return_spread.mean,
+                b.return_spread.min,
+                b.return_spread.max,
+            )),
             Self::Nodes => Some(Point::with_spread(
                 x,
                 b.nodes,
@@ -385,25 +493,27 @@ pub fn chart(title: &str, curve: Curve, series: &[(String, &[BlockSummary])]) ->
     c
 }
 
-/// Writes the three learning curves: the success curve at `path`, the others beside it (`-` and
-/// the curve's [`Curve::stem`] added to the file name). Returns the paths written.
+/// Writes the three learning curves of `task` ([`Curve::of`]): the success curve at `path`, the
+/// others beside it (`-` and the curve's [`Curve::stem`] added to the file name). Returns the
+/// paths written.
 pub fn write_curves(
     path: &Path,
     title: &str,
     series: &[(String, &[BlockSummary])],
+    task: TaskKind,
 ) -> Result<Vec<PathBuf>, Error> {
     let mut written = Vec::new();
-    for (curve, target) in Curve::ALL.into_iter().zip(curve_paths(path)) {
+    for (curve, target) in Curve::of(task).into_iter().zip(curve_paths(path, task)) {
         chart(title, curve, series).write(&target)?;
         written.push(target);
     }
     Ok(written)
 }
 
-/// The files [`write_curves`] writes for `path`, in the order of [`Curve::ALL`]: `path` itself
-/// for the success curve, the others beside it.
-pub fn curve_paths(path: &Path) -> [PathBuf; 3] {
-    Curve::ALL.map(|curve| {
+/// The files [`write_curves`] writes for `path` and `task`, in the order of [`Curve::of`]:
+/// `path` itself for the success curve, the others beside it.
+pub fn curve_paths(path: &Path, task: TaskKind) -> [PathBuf; 3] {
+    Curve::of(task).map(|curve| {
         if curve == Curve::Success {
             path.to_path_buf()
         } else {
@@ -431,6 +541,7 @@ mod tests {
     use falcon_tasks::minefield::{Config as FieldConfig, RewardScheme};
 
     use super::*;
+    use crate::task::TaskSpec;
     use crate::agents::{AgentKind, AgentSpec, ScalarKind};
     use crate::experiment;
 
@@ -444,14 +555,15 @@ mod tests {
                 capacity: 64,
                 scalar: ScalarKind::Fixed,
             },
-            field: FieldConfig {
+            task: TaskSpec::Minefield(FieldConfig {
                 reward: RewardScheme::Immediate,
                 ..FieldConfig::PAPER
-            },
+            }),
             trials: 20,
             runs: 2,
             seed: 7,
             block: 10,
+            eval_trials: 0,
         }
     }
 
@@ -494,7 +606,7 @@ mod tests {
         let series = [("Q".to_string(), blocks.as_slice())];
         let dir = std::env::temp_dir().join(format!("falcon-curves-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let written = write_curves(&dir.join("q.svg"), "title", &series).unwrap();
+        let written = write_curves(&dir.join("q.svg"), "title", &series, TaskKind::Minefield).unwrap();
         let names: Vec<_> = written
             .iter()
             .map(|p| p.strip_prefix(&dir).unwrap())

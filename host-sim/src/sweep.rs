@@ -144,9 +144,11 @@ mod tests {
         b.learner.evictions = evictions;
         RunResult {
             run: 0,
+            seed: 0,
             blocks: vec![b],
             steps: 100,
             seconds: 0.1,
+            eval: None,
         }
     }
 

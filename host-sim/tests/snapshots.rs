@@ -10,9 +10,12 @@ use falcon_tasks::minefield::{Config as FieldConfig, RewardScheme};
 use host_sim::agents::{AgentKind, ScalarKind};
 use host_sim::cli::{self, FieldArgs, OptionArgs, ProtocolArgs, Reward};
 use host_sim::persist;
+use host_sim::task::TaskKind;
 
 fn protocol(scalar: ScalarKind, capacity: usize, trials: u32) -> ProtocolArgs {
     ProtocolArgs {
+        task: TaskKind::Minefield,
+        eval_trials: 0,
         trials,
         runs: 1,
         seed: 3,

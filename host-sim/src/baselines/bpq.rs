@@ -28,16 +28,16 @@
 //! The initial weights are drawn on the first `act`: the hidden layer row by row (18 input
 //! weights, then the bias, per hidden unit), then the output layer (36 weights, then the bias).
 
-use falcon_core::policy::{EpsilonSchedule, select};
+use falcon_core::policy::{EpsilonSchedule, greedy, select};
 use falcon_core::{Config, Exploration};
-use falcon_tasks::minefield::{ACTIONS, Observation, Step};
 use rand_pcg::Pcg32;
 
-use super::{Activation, Mlp, STATE_INPUTS, Successor, valid_values};
-use crate::learner::{Learner, LearnerStats};
+use super::{Activation, MAX_ACTIONS, Mlp, Successor, valid_values};
+use crate::learner::{After, Learner, LearnerStats, View};
+use crate::task::{Inputs, TaskKind};
 
-/// Network inputs: state inputs, then the one-hot action.
-pub const INPUTS: usize = STATE_INPUTS + ACTIONS;
+/// The most state inputs a task gives the network.
+const MAX_STATE_INPUTS: usize = 128;
 
 /// The parameters of [`BpQ`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,6 +65,10 @@ pub struct BpqParams {
     pub activation: Activation,
     /// The exploration policy and its ε schedule.
     pub exploration: Exploration,
+    /// How the network reads the task's state.
+    pub inputs: Inputs,
+    /// The task's number of actions.
+    pub actions: usize,
 }
 
 impl BpqParams {
@@ -75,8 +79,8 @@ impl BpqParams {
         min: 0.005,
     };
 
-    /// The paper's BP-Q with the discount and terminal values of `config`.
-    pub fn from_config(config: &Config) -> Self {
+    /// The paper's BP-Q with the discount and terminal values of `config`, for `task`.
+    pub fn from_config(config: &Config, task: TaskKind) -> Self {
         let td = &config.params().td;
         let discount = f64::from(td.discount);
         Self {
@@ -91,17 +95,25 @@ impl BpqParams {
             value_scale: 1.0 + discount,
             activation: Activation::Symmetric,
             exploration: Self::EXPLORATION,
+            inputs: task.inputs(),
+            actions: task.shape().1,
         }
+    }
+
+    /// Network inputs: the state inputs, then the one-hot action.
+    pub fn network_inputs(&self) -> usize {
+        self.inputs.len() + self.actions
     }
 
     /// The size of the network.
     pub fn model_size(&self) -> super::ModelSize {
-        let parameters = self.hidden * (INPUTS + 1) + self.hidden + 1;
+        let inputs = self.network_inputs();
+        let parameters = self.hidden * (inputs + 1) + self.hidden + 1;
         super::ModelSize {
             units: self.hidden,
             unit: "hidden units",
             parameters,
-            description: format!("{INPUTS}-{}-1 MLP, {parameters} weights", self.hidden),
+            description: format!("{inputs}-{}-1 MLP, {parameters} weights", self.hidden),
         }
     }
 }
@@ -113,8 +125,9 @@ pub struct BpQ {
     net: Mlp,
     initialized: bool,
     epsilon: EpsilonSchedule,
-    /// Input of the last executed (state, action) pair.
-    last: Option<[f64; INPUTS]>,
+    /// Input of the last executed (state, action) pair, if `has_last`.
+    last: Vec<f64>,
+    has_last: bool,
     hidden: Vec<f64>,
     base: Vec<f64>,
     out: [f64; 1],
@@ -126,10 +139,12 @@ impl BpQ {
     pub fn new(params: BpqParams) -> Self {
         Self {
             params,
-            net: Mlp::new(INPUTS, params.hidden, 1, true).with_activation(params.activation),
+            net: Mlp::new(params.network_inputs(), params.hidden, 1, true)
+                .with_activation(params.activation),
             initialized: false,
             epsilon: EpsilonSchedule::new(&params.exploration),
-            last: None,
+            last: vec![0.0; params.network_inputs()],
+            has_last: false,
             hidden: vec![0.0; params.hidden],
             base: vec![0.0; params.hidden],
             out: [0.0],
@@ -157,28 +172,38 @@ impl BpQ {
         self.updates
     }
 
-    /// The network input of `state` with action `action`.
-    pub fn input(state: &[f64; STATE_INPUTS], action: usize) -> [f64; INPUTS] {
-        let mut x = [0.0; INPUTS];
-        x[..STATE_INPUTS].copy_from_slice(state);
-        x[STATE_INPUTS + action] = 1.0;
-        x
+    /// The network input of `state` with action `action`, written into `x` (of
+    /// [`BpqParams::network_inputs`] values).
+    pub fn input(state: &[f64], action: usize, x: &mut [f64]) {
+        x.fill(0.0);
+        x[..state.len()].copy_from_slice(state);
+        x[state.len() + action] = 1.0;
     }
 
-    /// Q(s, a) for every action (valid or not) of `observation` (all 0 before the first `act`).
-    pub fn q_values(&mut self, observation: &Observation) -> [f64; ACTIONS] {
-        let s = super::state_inputs(observation);
-        self.q_of_state(&s)
+    /// The state inputs of `view`, in the first `params.inputs.len()` values.
+    fn state_inputs(&self, view: View<'_>) -> [f64; MAX_STATE_INPUTS] {
+        let mut s = [0.0; MAX_STATE_INPUTS];
+        self.params.inputs.write(view.state, &mut s);
+        s
+    }
+
+    /// Q(s, a) for every action (valid or not) of `view` (all 0 before the first `act`), in
+    /// the first `actions` values.
+    pub fn q_values(&mut self, view: View<'_>) -> [f64; MAX_ACTIONS] {
+        let s = self.state_inputs(view);
+        self.q_of_state(&s[..self.params.inputs.len()])
     }
 
     /// Q(s, ·): the state part of the hidden net inputs once, then one column per action.
-    fn q_of_state(&mut self, s: &[f64; STATE_INPUTS]) -> [f64; ACTIONS] {
-        let stride = INPUTS + 1;
+    fn q_of_state(&mut self, s: &[f64]) -> [f64; MAX_ACTIONS] {
+        let state_inputs = s.len();
+        let inputs = self.params.network_inputs();
+        let stride = inputs + 1;
         let w1 = self.net.hidden_weights();
         for (j, base) in self.base.iter_mut().enumerate() {
             let row = &w1[j * stride..(j + 1) * stride];
-            let mut z = row[INPUTS];
-            for (w, x) in row[..STATE_INPUTS].iter().zip(s) {
+            let mut z = row[inputs];
+            for (w, x) in row[..state_inputs].iter().zip(s) {
                 z += w * x;
             }
             *base = z;
@@ -186,11 +211,11 @@ impl BpQ {
         let w2 = self.net.output_weights();
         let h = self.params.hidden;
         let f = self.params.activation;
-        let mut q = [0.0; ACTIONS];
-        for (a, qa) in q.iter_mut().enumerate() {
+        let mut q = [0.0; MAX_ACTIONS];
+        for (a, qa) in q[..self.params.actions].iter_mut().enumerate() {
             let mut z = w2[h];
             for (j, base) in self.base.iter().enumerate() {
-                let hj = f.apply(base + w1[j * stride + STATE_INPUTS + a]);
+                let hj = f.apply(base + w1[j * stride + state_inputs + a]);
                 z += w2[j] * hj;
             }
             *qa = self.params.value_scale * f.apply(z);
@@ -199,48 +224,68 @@ impl BpQ {
     }
 
     /// max over the valid actions of Q(s', a').
-    fn max_q(&mut self, observation: &Observation) -> f64 {
-        let s = super::state_inputs(observation);
-        let q = self.q_of_state(&s);
-        observation
-            .valid_actions()
+    fn max_q(&mut self, view: View<'_>) -> f64 {
+        let q = self.q_values(view);
+        (0..self.params.actions)
+            .filter(|&a| view.is_valid(a))
             .map(|a| q[a])
             .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The choice in `view`: by the exploration policy, or the greedy one (exact ties drawn
+    /// from `rng`); remembers the input for `learn`.
+    fn choose(&mut self, view: View<'_>, explore: bool, rng: &mut Pcg32) -> usize {
+        if !self.initialized {
+            self.net.randomize(self.params.init_range, rng);
+            self.initialized = true;
+        }
+        let s = self.state_inputs(view);
+        let s = &s[..self.params.inputs.len()];
+        let q = self.q_of_state(s);
+        let actions = self.params.actions;
+        let values = valid_values(view, &q[..actions]);
+        let action = if explore {
+            select(
+                &self.params.exploration,
+                self.epsilon.value(),
+                &values[..actions],
+                rng,
+            )
+        } else {
+            greedy(&values[..actions], rng)
+        }
+        .expect("the tasks always offer a valid action");
+        Self::input(s, action, &mut self.last);
+        self.has_last = true;
+        action
     }
 }
 
 impl Learner for BpQ {
     fn begin_trial(&mut self, _start_reward: f32) {}
 
-    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize {
-        if !self.initialized {
-            self.net.randomize(self.params.init_range, rng);
-            self.initialized = true;
-        }
-        let s = super::state_inputs(observation);
-        let q = self.q_of_state(&s);
-        let action = select(
-            &self.params.exploration,
-            self.epsilon.value(),
-            &valid_values(observation, &q),
-            rng,
-        )
-        .expect("the minefield always offers a valid action");
-        self.last = Some(Self::input(&s, action));
+    fn act(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
+        self.choose(view, true, rng)
+    }
+
+    fn act_greedy(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
+        let action = self.choose(view, false, rng);
+        self.has_last = false;
         action
     }
 
-    fn learn(&mut self, step: &Step, _rng: &mut Pcg32) {
-        let Some(x) = self.last.take() else {
+    fn learn(&mut self, reward: f32, after: After<'_>, _rng: &mut Pcg32) {
+        if !std::mem::take(&mut self.has_last) {
             return;
-        };
+        }
         let p = self.params;
-        let next = match super::successor(step, p.success_value, p.failure_value) {
+        let next = match super::successor(after, p.success_value, p.failure_value) {
             Successor::Grounded(m) => m,
-            Successor::Bootstrap(obs) => self.max_q(obs),
+            Successor::Bootstrap(view) => self.max_q(view),
         };
         let (lo, hi) = p.activation.range();
-        let ret = ((f64::from(step.reward) + p.discount * next) / p.value_scale).clamp(lo, hi);
+        let ret = ((f64::from(reward) + p.discount * next) / p.value_scale).clamp(lo, hi);
+        let x = std::mem::take(&mut self.last);
         self.net.forward(&x, &mut self.hidden, &mut self.out);
         // Toward Q + α·(y − Q): the error is α·(Q − y) (in output units).
         let d_out = [p.td_rate * (self.out[0] - ret)];
@@ -252,12 +297,13 @@ impl Learner for BpQ {
             p.learning_rate,
             p.momentum,
         );
+        self.last = x;
         self.updates += 1;
     }
 
     fn end_trial(&mut self) {
         self.epsilon.decay();
-        self.last = None;
+        self.has_last = false;
     }
 
     fn stats(&self) -> LearnerStats {
@@ -271,13 +317,20 @@ impl Learner for BpQ {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::baselines::state_inputs;
+    use crate::learner::testing::{after, view};
+    use crate::baselines::ndp::state_inputs;
     use falcon_core::Params;
-    use falcon_tasks::minefield::{Config as FieldConfig, Minefield, RewardScheme};
+    use falcon_tasks::minefield::{Config as FieldConfig, Minefield, RewardScheme, Step};
     use rand_core::SeedableRng;
 
+    fn input(s: &[f64], a: usize) -> Vec<f64> {
+        let mut x = vec![0.0; s.len() + 5];
+        BpQ::input(s, a, &mut x);
+        x
+    }
+
     fn params() -> BpqParams {
-        BpqParams::from_config(&Params::delayed_reward().check().unwrap())
+        BpqParams::from_config(&Params::delayed_reward().check().unwrap(), TaskKind::Minefield)
     }
 
     #[test]
@@ -292,7 +345,10 @@ mod tests {
         assert_eq!(p.exploration, BpqParams::EXPLORATION);
         let size = p.model_size();
         assert_eq!((size.units, size.parameters), (36, 36 * 19 + 37));
-        let imm = BpqParams::from_config(&Params::immediate_reward().check().unwrap());
+        let imm = BpqParams::from_config(
+            &Params::immediate_reward().check().unwrap(),
+            TaskKind::Minefield,
+        );
         assert_eq!(imm.discount, 0.5);
         assert_eq!(imm.value_scale, 1.5);
     }
@@ -308,15 +364,15 @@ mod tests {
             });
             let env = Minefield::new(FieldConfig::default(), 2).unwrap();
             let obs = env.observation();
-            agent.act(&obs, &mut rng);
-            let q = agent.q_values(&obs);
+            agent.act(view(&obs), &mut rng);
+            let q = agent.q_values(view(&obs));
             let s = state_inputs(&obs);
-            for (a, qa) in q.iter().enumerate() {
+            for (a, qa) in q[..5].iter().enumerate() {
                 let mut hidden = vec![0.0; 36];
                 let mut out = [0.0];
                 agent
                     .network()
-                    .forward(&BpQ::input(&s, a), &mut hidden, &mut out);
+                    .forward(&input(&s, a), &mut hidden, &mut out);
                 assert!((qa - agent.params().value_scale * out[0]).abs() < 1e-12);
             }
         }
@@ -327,7 +383,7 @@ mod tests {
         let mut rng = Pcg32::seed_from_u64(1);
         let mut agent = BpQ::new(params());
         let env = Minefield::new(FieldConfig::default(), 2).unwrap();
-        agent.act(&env.observation(), &mut rng);
+        agent.act(view(&env.observation()), &mut rng);
         let net = agent.network();
         let all: Vec<f64> = net
             .hidden_weights()
@@ -351,7 +407,7 @@ mod tests {
         let obs = env.observation();
         let mut action = 0;
         for _ in 0..300 {
-            action = agent.act(&obs, &mut rng);
+            action = agent.act(view(&obs), &mut rng);
             let step = Step {
                 observation: obs,
                 reward: 0.0,
@@ -359,9 +415,9 @@ mod tests {
                 truncated: false,
                 outcome: Some(falcon_tasks::minefield::Outcome::Mine),
             };
-            agent.learn(&step, &mut rng);
+            agent.learn(step.reward, after(&step), &mut rng);
         }
-        let q = agent.q_values(&obs);
+        let q = agent.q_values(view(&obs));
         assert!(q[action].abs() < 0.05, "Q after mines: {q:?}");
     }
 

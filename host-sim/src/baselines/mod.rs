@@ -43,24 +43,30 @@ pub mod tabular;
 
 use falcon_core::Config;
 use falcon_core::policy::uniform01;
-use falcon_tasks::minefield::{ACTIONS, BEARINGS, Observation, Outcome, SONARS, Step};
 use rand_pcg::Pcg32;
 
 use crate::agents::{AgentKind, AgentSpec};
-use crate::learner::Learner;
+use crate::learner::{After, Learner, View};
+use crate::task::TaskKind;
 
 pub use bpq::{BpQ, BpqParams};
 pub use ndp::{CriticInput, DirectNdp, NdpParams};
 pub use tabular::{TabularParams, TabularQ};
 
-/// Builds the baseline learner of `spec`, or `None` if `spec.kind` is a FALCON agent. The
-/// capacity of `spec` is ignored: the baselines have a fixed size.
-pub fn build(spec: &AgentSpec) -> Option<Box<dyn Learner>> {
+/// Builds the baseline learner of `spec` for `task`, or `None` if `spec.kind` is a FALCON agent
+/// or direct NDP off the minefield (its networks have the minefield's shape). The capacity of
+/// `spec` is ignored: the baselines have a fixed size.
+pub fn build(spec: &AgentSpec, task: TaskKind) -> Option<Box<dyn Learner>> {
     let config = &spec.config;
     match spec.kind {
-        AgentKind::Bpq => Some(Box::new(BpQ::new(BpqParams::from_config(config)))),
-        AgentKind::Ndp => Some(Box::new(DirectNdp::new(NdpParams::from_config(config)))),
-        AgentKind::Tabular => Some(Box::new(TabularQ::new(TabularParams::from_config(config)))),
+        AgentKind::Bpq => Some(Box::new(BpQ::new(BpqParams::from_config(config, task)))),
+        AgentKind::Ndp if task == TaskKind::Minefield => {
+            Some(Box::new(DirectNdp::new(NdpParams::from_config(config))))
+        }
+        AgentKind::Ndp => None,
+        AgentKind::Tabular => Some(Box::new(TabularQ::new(TabularParams::from_config(
+            config, task,
+        )))),
         AgentKind::R | AgentKind::Q | AgentKind::Bq | AgentKind::S | AgentKind::Bs => None,
     }
 }
@@ -83,11 +89,11 @@ pub struct ModelSize {
 ///
 /// For the tabular learner `LearnerStats::nodes` reports the entries visited so far; this reports
 /// the size of the whole table.
-pub fn model_size(kind: AgentKind, config: &Config) -> Option<ModelSize> {
+pub fn model_size(kind: AgentKind, config: &Config, task: TaskKind) -> Option<ModelSize> {
     match kind {
-        AgentKind::Bpq => Some(BpqParams::from_config(config).model_size()),
+        AgentKind::Bpq => Some(BpqParams::from_config(config, task).model_size()),
         AgentKind::Ndp => Some(NdpParams::from_config(config).model_size()),
-        AgentKind::Tabular => Some(TabularParams::from_config(config).model_size()),
+        AgentKind::Tabular => Some(TabularParams::from_config(config, task).model_size()),
         AgentKind::R | AgentKind::Q | AgentKind::Bq | AgentKind::S | AgentKind::Bs => None,
     }
 }
@@ -95,12 +101,16 @@ pub fn model_size(kind: AgentKind, config: &Config) -> Option<ModelSize> {
 /// The parameters of the baseline `kind` built from `config`, as a JSON object for the `config`
 /// part of the `run` document (the FALCON fields there do not apply to the baselines); `None`
 /// for the FALCON agents.
-pub fn params_json(kind: AgentKind, config: &Config) -> Option<serde_json::Value> {
+pub fn params_json(
+    kind: AgentKind,
+    config: &Config,
+    task: TaskKind,
+) -> Option<serde_json::Value> {
     use serde_json::json;
-    let size = model_size(kind, config)?;
+    let size = model_size(kind, config, task)?;
     let value = match kind {
         AgentKind::Bpq => {
-            let p = BpqParams::from_config(config);
+            let p = BpqParams::from_config(config, task);
             json!({
                 "model": size.description,
                 "hidden": p.hidden,
@@ -136,7 +146,7 @@ pub fn params_json(kind: AgentKind, config: &Config) -> Option<serde_json::Value
             })
         }
         AgentKind::Tabular => {
-            let p = TabularParams::from_config(config);
+            let p = TabularParams::from_config(config, task);
             json!({
                 "model": size.description,
                 "levels": p.levels,
@@ -404,52 +414,39 @@ impl Mlp {
 }
 
 /// The value that follows a step: grounded after a terminal step, otherwise to be estimated
-/// from the next observation.
+/// from the next state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Successor<'a> {
-    /// The trial ended on the target or a mine: the next-state value is this constant.
+    /// The episode ended in a state of the task: the next-state value is this constant.
     Grounded(f64),
-    /// The trial goes on, or ended by timeout: bootstrap from this observation.
-    Bootstrap(&'a Observation),
+    /// The episode goes on, or was truncated: bootstrap from this state.
+    Bootstrap(View<'a>),
 }
 
-/// The successor of `step`, with `M` = `success` after the target and `failure` after a mine.
-pub(crate) fn successor(step: &Step, success: f64, failure: f64) -> Successor<'_> {
-    match step.outcome {
-        Some(Outcome::Target) => Successor::Grounded(success),
-        Some(Outcome::Mine) => Successor::Grounded(failure),
-        Some(Outcome::Timeout) | None => Successor::Bootstrap(&step.observation),
+/// The successor of a step, with `M` = `success` after a success and `failure` after a
+/// failure.
+pub(crate) fn successor(after: After<'_>, success: f64, failure: f64) -> Successor<'_> {
+    match after {
+        After::Success => Successor::Grounded(success),
+        After::Failure => Successor::Grounded(failure),
+        After::Truncated(v) | After::Continue(v) => Successor::Bootstrap(v),
     }
 }
 
-/// Number of network inputs that describe the state: the 5 sonar readings (not complement
-/// coded) and the 8-way one-hot relative bearing.
-pub const STATE_INPUTS: usize = SONARS + BEARINGS;
-
-/// The state inputs of the networks: `(s_1..s_5, e_{b_rel})`, the observation without the sonar
-/// complements (TNN08 §VI-D: "the sonar signals are not complement coded").
-pub fn state_inputs(observation: &Observation) -> [f64; STATE_INPUTS] {
-    let mut x = [0.0; STATE_INPUTS];
-    for (i, v) in x.iter_mut().enumerate() {
-        let src = if i < SONARS { i } else { i + SONARS };
-        *v = f64::from(observation.state[src]);
-    }
-    x
-}
-
-/// The values of the valid actions as the core's selection routines take them.
-pub(crate) fn valid_values(
-    observation: &Observation,
-    values: &[f64; ACTIONS],
-) -> [Option<f32>; ACTIONS] {
-    let mut q = [None; ACTIONS];
-    for (a, v) in q.iter_mut().enumerate() {
-        if observation.is_valid(a) {
-            *v = Some(values[a] as f32);
+/// The values of the valid actions of `view` as the core's selection routines take them
+/// (`values[a]` for each valid `a`, `None` for the others): the first `values.len()` entries.
+pub(crate) fn valid_values(view: View<'_>, values: &[f64]) -> [Option<f32>; MAX_ACTIONS] {
+    let mut q = [None; MAX_ACTIONS];
+    for (a, v) in values.iter().enumerate() {
+        if view.is_valid(a) {
+            q[a] = Some(*v as f32);
         }
     }
     q
 }
+
+/// The largest number of actions of a task.
+pub(crate) const MAX_ACTIONS: usize = falcon_tasks::env::MAX_ACTIONS;
 
 #[cfg(test)]
 mod tests {
@@ -610,7 +607,7 @@ mod tests {
             let exp =
                 crate::cli::experiment(args.agent, args.reward, &args.protocol, &args.options)
                     .unwrap();
-            assert!(build(&exp.agent).is_some());
+            assert!(build(&exp.agent, TaskKind::Minefield).is_some());
             let run = crate::experiment::run_one(&exp, 0);
             assert_eq!(run.blocks.len(), 2);
             let n = run.blocks[1].learner.nodes;
@@ -618,8 +615,8 @@ mod tests {
                 Some(expected) => assert_eq!(n, expected, "{name}"),
                 None => assert!(n > 0 && n as u64 <= run.steps, "{name}: {n}"),
             }
-            let size = model_size(kind, &exp.agent.config).unwrap();
-            let doc = params_json(kind, &exp.agent.config).unwrap();
+            let size = model_size(kind, &exp.agent.config, TaskKind::Minefield).unwrap();
+            let doc = params_json(kind, &exp.agent.config, TaskKind::Minefield).unwrap();
             assert_eq!(doc["model"], size.description.as_str());
             assert!(size.units > 0 && size.parameters >= size.units, "{size:?}");
         }
@@ -627,28 +624,12 @@ mod tests {
         assert!(
             AgentKind::ALL
                 .iter()
-                .all(|&k| model_size(k, &config).is_none())
+                .all(|&k| model_size(k, &config, TaskKind::Minefield).is_none())
         );
         assert!(
             AgentKind::ALL
                 .iter()
-                .all(|&k| params_json(k, &config).is_none())
+                .all(|&k| params_json(k, &config, TaskKind::Minefield).is_none())
         );
-    }
-
-    #[test]
-    fn state_inputs_drop_the_complements() {
-        let env =
-            falcon_tasks::minefield::Minefield::new(falcon_tasks::minefield::Config::default(), 9)
-                .unwrap();
-        let obs = env.observation();
-        let x = state_inputs(&obs);
-        for (xi, si) in x.iter().zip(&obs.state[..SONARS]) {
-            assert_eq!(*xi, f64::from(*si));
-        }
-        let b = obs.relative_bearing().unwrap() as usize;
-        for i in 0..BEARINGS {
-            assert_eq!(x[SONARS + i], if i == b { 1.0 } else { 0.0 });
-        }
     }
 }

@@ -52,16 +52,37 @@
 //! The initial weights are drawn on the first `act`: the action network (hidden layer row by row,
 //! then output layer), then the critic the same way.
 
-use falcon_core::policy::{EpsilonSchedule, select};
+use falcon_core::policy::{EpsilonSchedule, greedy, select};
 use falcon_core::{Config, Exploration};
-use falcon_tasks::minefield::{ACTIONS, Observation, Step};
+use falcon_tasks::minefield::{ACTIONS, BEARINGS, Observation, SONARS};
 use rand_pcg::Pcg32;
 
-use super::{
-    Mlp, STATE_INPUTS, Successor, state_inputs, symmetric_sigmoid, symmetric_sigmoid_slope,
-    valid_values,
-};
-use crate::learner::{Learner, LearnerStats};
+use super::{Mlp, Successor, symmetric_sigmoid, symmetric_sigmoid_slope, valid_values};
+use crate::learner::{After, Learner, LearnerStats, View};
+use crate::task::Inputs;
+
+/// State inputs of both networks: the 5 sonar readings (not complement coded) and the one-hot
+/// bearing ([`Inputs::Minefield`]).
+pub const STATE_INPUTS: usize = SONARS + BEARINGS;
+
+/// The state inputs of a minefield observation.
+pub fn state_inputs(observation: &Observation) -> [f64; STATE_INPUTS] {
+    let mut x = [0.0; STATE_INPUTS];
+    Inputs::Minefield.write(&observation.state, &mut x);
+    x
+}
+
+/// The minefield observation a view of the minefield holds (direct NDP runs on the minefield
+/// only: its networks have the minefield's shape).
+fn observation(view: View<'_>) -> Observation {
+    Observation {
+        state: view
+            .state
+            .try_into()
+            .expect("direct NDP runs on the minefield"),
+        valid: view.valid as u8,
+    }
+}
 
 /// Critic inputs: the state, then the five action values.
 pub const CRITIC_INPUTS: usize = STATE_INPUTS + ACTIONS;
@@ -406,19 +427,20 @@ fn executed(a: usize) -> [f64; ACTIONS] {
 impl Learner for DirectNdp {
     fn begin_trial(&mut self, _start_reward: f32) {}
 
-    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize {
+    fn act(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
         if !self.initialized {
             self.action.randomize(self.params.init_range, rng);
             self.critic.randomize(self.params.init_range, rng);
             self.initialized = true;
         }
-        let x = state_inputs(observation);
+        let observation = observation(view);
+        let x = state_inputs(&observation);
         let mut u = [0.0; ACTIONS];
         self.action.forward(&x, &mut self.hidden_a, &mut u);
         let a = select(
             &self.params.exploration,
             self.epsilon.value(),
-            &valid_values(observation, &u),
+            &valid_values(view, &u)[..ACTIONS],
             rng,
         )
         .expect("the minefield always offers a valid action");
@@ -426,17 +448,23 @@ impl Learner for DirectNdp {
         a
     }
 
-    fn learn(&mut self, step: &Step, _rng: &mut Pcg32) {
+    /// The move of the largest action-network output among the valid ones.
+    fn act_greedy(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
+        let u = self.action_outputs(&observation(view));
+        greedy(&valid_values(view, &u)[..ACTIONS], rng)
+            .expect("the minefield always offers a valid action")
+    }
+
+    fn learn(&mut self, reward: f32, after: After<'_>, _rng: &mut Pcg32) {
         let Some((x, u, a)) = self.last.take() else {
             return;
         };
         let p = self.params;
-        let next = match super::successor(step, p.success_value, p.failure_value) {
+        let next = match super::successor(after, p.success_value, p.failure_value) {
             Successor::Grounded(m) => m,
-            Successor::Bootstrap(obs) => self.next_j(obs),
+            Successor::Bootstrap(view) => self.next_j(&observation(view)),
         };
-        let target =
-            ((f64::from(step.reward) + p.discount * next) / p.value_scale).clamp(-1.0, 1.0);
+        let target = ((f64::from(reward) + p.discount * next) / p.value_scale).clamp(-1.0, 1.0);
 
         // The critic, on the executed step.
         let c = match p.critic_input {
@@ -493,8 +521,9 @@ impl Learner for DirectNdp {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::learner::testing::{after, view};
     use falcon_core::Params;
-    use falcon_tasks::minefield::{Config as FieldConfig, Minefield, Outcome};
+    use falcon_tasks::minefield::{Config as FieldConfig, Minefield, Outcome, Step};
     use rand_core::SeedableRng;
 
     fn params() -> NdpParams {
@@ -517,7 +546,7 @@ mod tests {
             };
             let mut wins = 0;
             for t in 0..400 {
-                let a = agent.act(&obs, &mut rng);
+                let a = agent.act(view(&obs), &mut rng);
                 let (reward, outcome) = if a == 2 {
                     (1.0, Outcome::Target)
                 } else {
@@ -533,7 +562,7 @@ mod tests {
                     truncated: false,
                     outcome: Some(outcome),
                 };
-                agent.learn(&step, &mut rng);
+                agent.learn(step.reward, after(&step), &mut rng);
                 agent.end_trial();
             }
             assert_eq!(wins, 100, "{mode:?}");
@@ -557,7 +586,7 @@ mod tests {
         let obs = env.observation();
         let mut a = 0;
         for _ in 0..200 {
-            a = agent.act(&obs, &mut rng);
+            a = agent.act(view(&obs), &mut rng);
             let step = Step {
                 observation: obs,
                 reward: 1.0,
@@ -565,7 +594,7 @@ mod tests {
                 truncated: false,
                 outcome: Some(Outcome::Target),
             };
-            agent.learn(&step, &mut rng);
+            agent.learn(step.reward, after(&step), &mut rng);
         }
         let x = state_inputs(&obs);
         let j = agent.j(&x, &executed(a));
@@ -583,7 +612,7 @@ mod tests {
             let mut rng = Pcg32::seed_from_u64(13);
             let env = Minefield::new(FieldConfig::default(), 5).unwrap();
             let obs = env.observation();
-            agent.act(&obs, &mut rng);
+            agent.act(view(&obs), &mut rng);
             let x = state_inputs(&obs);
             let c = [0.3, -0.9, 0.1, 0.7, -0.2];
             agent.critic_base(&x);

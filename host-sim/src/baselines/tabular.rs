@@ -25,13 +25,14 @@
 //! The learner draws random numbers only for its decisions. `LearnerStats::nodes` reports the
 //! number of table entries updated at least once.
 
-use falcon_core::policy::{EpsilonSchedule, select};
+use falcon_core::policy::{EpsilonSchedule, greedy, select};
 use falcon_core::{Config, Exploration};
-use falcon_tasks::minefield::{ACTIONS, BEARINGS, Observation, SONARS, Step};
+use falcon_tasks::minefield::{BEARINGS, SONARS};
 use rand_pcg::Pcg32;
 
 use super::{Successor, valid_values};
-use crate::learner::{Learner, LearnerStats};
+use crate::learner::{After, Learner, LearnerStats, View};
+use crate::task::{Inputs, TaskKind};
 
 /// The parameters of [`TabularQ`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,12 +51,16 @@ pub struct TabularParams {
     pub failure_value: f64,
     /// The exploration policy and its ε schedule.
     pub exploration: Exploration,
+    /// How the table reads the task's state.
+    pub inputs: Inputs,
+    /// The task's number of actions.
+    pub actions: usize,
 }
 
 impl TabularParams {
     /// The defaults (module docs) with the discount, initial Q, terminal values and exploration
-    /// of `config`.
-    pub fn from_config(config: &Config) -> Self {
+    /// of `config`, for `task`.
+    pub fn from_config(config: &Config, task: TaskKind) -> Self {
         let p = config.params();
         Self {
             levels: 3,
@@ -65,17 +70,28 @@ impl TabularParams {
             success_value: f64::from(p.td.success_value),
             failure_value: f64::from(p.td.failure_value),
             exploration: p.exploration,
+            inputs: task.inputs(),
+            actions: task.shape().1,
         }
     }
 
-    /// Number of discretized states, `L^5 · 8`.
+    /// Number of discretized states: `L^5 · 8` on the minefield.
     pub fn states(&self) -> usize {
-        (self.levels.max(1) as usize).pow(SONARS as u32) * BEARINGS
+        match self.inputs {
+            Inputs::Minefield => (self.levels.max(1) as usize).pow(SONARS as u32) * BEARINGS,
+        }
     }
 
     /// Number of table entries.
     pub fn entries(&self) -> usize {
-        self.states() * ACTIONS
+        self.states() * self.actions
+    }
+
+    /// The discretized state of the encoded `state`.
+    pub fn state_index(&self, state: &[f32]) -> usize {
+        match self.inputs {
+            Inputs::Minefield => minefield_index(state, self.levels),
+        }
     }
 
     /// The size of the table.
@@ -85,11 +101,14 @@ impl TabularParams {
             units: entries,
             unit: "table entries",
             parameters: entries,
-            description: format!(
-                "{} states x {ACTIONS} actions ({} sonar levels), {entries} entries",
-                self.states(),
-                self.levels
-            ),
+            description: match self.inputs {
+                Inputs::Minefield => format!(
+                    "{} states x {} actions ({} sonar levels), {entries} entries",
+                    self.states(),
+                    self.actions,
+                    self.levels
+                ),
+            },
         }
     }
 }
@@ -105,16 +124,17 @@ pub fn sonar_level(s: f32, levels: u32) -> usize {
     (d.min(f64::from(levels)) as usize) - 1
 }
 
-/// The discretized state of `observation` with `levels` sonar levels.
-pub fn state_index(observation: &Observation, levels: u32) -> usize {
+/// The discretized minefield state of the encoded `state` with `levels` sonar levels.
+pub fn minefield_index(state: &[f32], levels: u32) -> usize {
     let l = levels.max(1) as usize;
     let mut index = 0;
-    for &s in &observation.state[..SONARS] {
+    for &s in &state[..SONARS] {
         index = index * l + sonar_level(s, levels);
     }
-    let bearing = observation
-        .relative_bearing()
-        .expect("the state carries a one-hot bearing") as usize;
+    let bearing = state[2 * SONARS..2 * SONARS + BEARINGS]
+        .iter()
+        .position(|&v| v == 1.0)
+        .expect("the state carries a one-hot bearing");
     index * BEARINGS + bearing
 }
 
@@ -149,12 +169,10 @@ impl TabularQ {
         &self.params
     }
 
-    /// Q(s, ·) of `observation`.
-    pub fn q_values(&self, observation: &Observation) -> [f64; ACTIONS] {
-        let row = state_index(observation, self.params.levels) * ACTIONS;
-        let mut q = [0.0; ACTIONS];
-        q.copy_from_slice(&self.q[row..row + ACTIONS]);
-        q
+    /// Q(s, ·) of `view`: one value per action.
+    pub fn q_values(&self, view: View<'_>) -> &[f64] {
+        let row = self.params.state_index(view.state) * self.params.actions;
+        &self.q[row..row + self.params.actions]
     }
 
     /// Entries updated at least once.
@@ -171,34 +189,41 @@ impl TabularQ {
 impl Learner for TabularQ {
     fn begin_trial(&mut self, _start_reward: f32) {}
 
-    fn act(&mut self, observation: &Observation, rng: &mut Pcg32) -> usize {
-        let q = self.q_values(observation);
+    fn act(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
+        let actions = self.params.actions;
+        let values = valid_values(view, self.q_values(view));
         let a = select(
             &self.params.exploration,
             self.epsilon.value(),
-            &valid_values(observation, &q),
+            &values[..actions],
             rng,
         )
-        .expect("the minefield always offers a valid action");
-        self.last = Some(state_index(observation, self.params.levels) * ACTIONS + a);
+        .expect("the tasks always offer a valid action");
+        self.last = Some(self.params.state_index(view.state) * actions + a);
         a
     }
 
-    fn learn(&mut self, step: &Step, _rng: &mut Pcg32) {
+    fn act_greedy(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
+        let values = valid_values(view, self.q_values(view));
+        greedy(&values[..self.params.actions], rng).expect("the tasks always offer a valid action")
+    }
+
+    fn learn(&mut self, reward: f32, after: After<'_>, _rng: &mut Pcg32) {
         let Some(entry) = self.last.take() else {
             return;
         };
         let p = self.params;
-        let next = match super::successor(step, p.success_value, p.failure_value) {
+        let next = match super::successor(after, p.success_value, p.failure_value) {
             Successor::Grounded(m) => m,
-            Successor::Bootstrap(obs) => {
-                let q = self.q_values(obs);
-                obs.valid_actions()
-                    .map(|a| q[a])
-                    .fold(f64::NEG_INFINITY, f64::max)
-            }
+            Successor::Bootstrap(view) => self
+                .q_values(view)
+                .iter()
+                .enumerate()
+                .filter(|&(a, _)| view.is_valid(a))
+                .map(|(_, &q)| q)
+                .fold(f64::NEG_INFINITY, f64::max),
         };
-        let target = f64::from(step.reward) + p.discount * next;
+        let target = f64::from(reward) + p.discount * next;
         self.q[entry] += p.learning_rate * (target - self.q[entry]);
         if !self.visited[entry] {
             self.visited[entry] = true;
@@ -223,7 +248,20 @@ impl Learner for TabularQ {
 mod tests {
     use super::*;
     use falcon_core::Params;
-    use falcon_tasks::minefield::{Config as FieldConfig, Minefield, Outcome};
+    use falcon_tasks::minefield::{Config as FieldConfig, Minefield, Observation, Outcome, Step};
+
+    use crate::learner::testing::{after, view};
+
+    fn state_index(obs: &Observation, levels: u32) -> usize {
+        minefield_index(&obs.state, levels)
+    }
+
+    fn minefield_params() -> TabularParams {
+        TabularParams::from_config(
+            &Params::delayed_reward().check().unwrap(),
+            TaskKind::Minefield,
+        )
+    }
     use rand_core::SeedableRng;
 
     fn obs_with(sonar: [f32; 5], bearing: usize) -> Observation {
@@ -279,7 +317,7 @@ mod tests {
 
     #[test]
     fn sizes() {
-        let p = TabularParams::from_config(&Params::delayed_reward().check().unwrap());
+        let p = minefield_params();
         assert_eq!((p.levels, p.states(), p.entries()), (3, 1944, 9720));
         assert_eq!(p.model_size().units, 9720);
         assert_eq!(
@@ -295,13 +333,13 @@ mod tests {
     /// One Q-learning update with the documented target.
     #[test]
     fn one_update_follows_the_rule() {
-        let mut p = TabularParams::from_config(&Params::delayed_reward().check().unwrap());
+        let mut p = minefield_params();
         p.exploration = Exploration::Greedy;
         let mut agent = TabularQ::new(p);
         let mut rng = Pcg32::seed_from_u64(1);
         let s = obs_with([1.0, 0.5, 0.25, 0.5, 1.0], 2);
         let s2 = obs_with([0.5, 0.5, 0.5, 0.5, 0.5], 3);
-        let a = agent.act(&s, &mut rng);
+        let a = agent.act(view(&s), &mut rng);
         let step = Step {
             observation: s2,
             reward: 0.0,
@@ -309,10 +347,10 @@ mod tests {
             truncated: false,
             outcome: None,
         };
-        agent.learn(&step, &mut rng);
+        agent.learn(step.reward, after(&step), &mut rng);
         // 0.5 + 0.1·(0 + 0.9·0.5 − 0.5)
-        assert!((agent.q_values(&s)[a] - 0.495).abs() < 1e-6);
-        let a = agent.act(&s2, &mut rng);
+        assert!((agent.q_values(view(&s))[a] - 0.495).abs() < 1e-6);
+        let a = agent.act(view(&s2), &mut rng);
         let step = Step {
             observation: s2,
             reward: 1.0,
@@ -320,16 +358,16 @@ mod tests {
             truncated: false,
             outcome: Some(Outcome::Target),
         };
-        agent.learn(&step, &mut rng);
+        agent.learn(step.reward, after(&step), &mut rng);
         // 0.5 + 0.1·(1 + 0.9·1 − 0.5)
-        assert!((agent.q_values(&s2)[a] - 0.64).abs() < 1e-6);
+        assert!((agent.q_values(view(&s2))[a] - 0.64).abs() < 1e-6);
         assert_eq!(agent.visited(), 2);
     }
 
     #[test]
     fn deterministic_for_a_seed() {
         let run = |seed: u64| {
-            let p = TabularParams::from_config(&Params::delayed_reward().check().unwrap());
+            let p = minefield_params();
             let mut agent = TabularQ::new(p);
             let mut env = Minefield::new(FieldConfig::default(), seed).unwrap();
             let mut rng = Pcg32::seed_from_u64(seed + 1);

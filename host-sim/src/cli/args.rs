@@ -11,14 +11,18 @@ use falcon_tasks::minefield::Config as FieldConfig;
 
 pub use crate::options::{CapacityPolicyArg, OptionArgs, Readout, Reward};
 
-use crate::agents::{AgentKind, AgentSpec, CAPACITIES, DEFAULT_CAPACITY, ScalarKind};
+use crate::agents::{AgentKind, AgentSpec, DEFAULT_CAPACITY, ScalarKind, capacities};
 use crate::error::Error;
 use crate::experiment::Experiment;
+use crate::task::{TaskKind, TaskSpec};
 
 /// The task and protocol options shared by the commands.
 #[derive(Debug, Clone, Args)]
 pub struct ProtocolArgs {
-    /// Trials per run.
+    /// The task.
+    #[arg(long, value_enum, default_value_t = TaskKind::Minefield)]
+    pub task: TaskKind,
+    /// Trials (episodes) per run.
     #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 3000)]
     pub trials: u32,
     /// Independent runs.
@@ -30,13 +34,17 @@ pub struct ProtocolArgs {
     /// Trials per block.
     #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..), default_value_t = 200)]
     pub block: u32,
+    /// Greedy evaluation episodes at the end of each run (no learning, no exploration).
+    #[arg(long, default_value_t = 0)]
+    pub eval_trials: u32,
     /// The number type of the network.
     #[arg(long, value_enum, default_value_t = ScalarKind::F32)]
     pub scalar: ScalarKind,
-    /// Maximum committed nodes, one of 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192.
+    /// Maximum committed nodes: on the minefield one of 16, 32, 64, 128, 256, 512, 1024, 2048,
+    /// 4096, 8192; on the other tasks one of 64, 512, 8192.
     #[arg(long, default_value_t = DEFAULT_CAPACITY)]
     pub capacity: usize,
-    /// The field.
+    /// The field (the minefield only).
     #[command(flatten)]
     pub field: FieldArgs,
     /// No progress bar.
@@ -100,13 +108,32 @@ pub fn experiment(
     let config = params
         .check()
         .map_err(|e| Error::usage(format!("parameters: {e}")))?;
-    if !CAPACITIES.contains(&protocol.capacity) {
+    let task = protocol.task;
+    let menu = capacities(task);
+    if !menu.contains(&protocol.capacity) {
+        return Err(Error::usage(if task == TaskKind::Minefield {
+            format!(
+                "capacity {} is not compiled in; choose one of {menu:?}",
+                protocol.capacity
+            )
+        } else {
+            format!(
+                "capacity {} is not compiled in for {}; choose one of {menu:?}",
+                protocol.capacity,
+                task.name()
+            )
+        }));
+    }
+    if kind == AgentKind::Ndp && task != TaskKind::Minefield {
         return Err(Error::usage(format!(
-            "capacity {} is not compiled in; choose one of {CAPACITIES:?}",
-            protocol.capacity
+            "Direct NDP has the minefield's networks; it runs on the minefield, not {}",
+            task.name()
         )));
     }
-    let field = protocol.field.config(reward.scheme())?;
+    let spec = match task {
+        TaskKind::Minefield => TaskSpec::Minefield(protocol.field.config(reward.scheme())?),
+        other => TaskSpec::of(other).expect("every task but the minefield has no configuration"),
+    };
     for (name, value) in [
         ("trials", protocol.trials),
         ("runs", protocol.runs),
@@ -123,11 +150,12 @@ pub fn experiment(
             capacity: protocol.capacity,
             scalar: protocol.scalar,
         },
-        field,
+        task: spec,
         trials: protocol.trials,
         runs: protocol.runs,
         seed: protocol.seed,
         block: protocol.block,
+        eval_trials: protocol.eval_trials,
     })
 }
 
@@ -139,6 +167,8 @@ mod tests {
 
     fn protocol() -> ProtocolArgs {
         ProtocolArgs {
+            task: TaskKind::Minefield,
+            eval_trials: 0,
             trials: 20,
             runs: 2,
             seed: 4,
@@ -177,7 +207,7 @@ mod tests {
             max_steps: 40,
             reward: falcon_tasks::minefield::RewardScheme::Immediate,
         };
-        assert_eq!(exp.field, field);
+        assert_eq!(exp.task, TaskSpec::Minefield(field));
         assert_eq!((exp.trials, exp.runs, exp.seed, exp.block), (20, 2, 4, 10));
     }
 

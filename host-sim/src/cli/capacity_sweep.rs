@@ -10,6 +10,7 @@ use super::args::{FieldArgs, OptionArgs, ProtocolArgs, Reward, experiment};
 use super::progress::run_with_progress;
 use crate::agents::{AgentKind, CAPACITIES, ScalarKind};
 use crate::error::Error;
+use crate::task::TaskKind;
 use crate::report;
 use crate::sweep::{SWEEP_CAPACITIES, SweepRow, table};
 
@@ -70,6 +71,8 @@ pub fn sweep(args: &SweepArgs) -> Result<(), Error> {
     for &scalar in &args.scalars {
         for &capacity in &args.capacities.0 {
             let protocol = ProtocolArgs {
+                task: TaskKind::Minefield,
+                eval_trials: 0,
                 trials: args.trials,
                 runs: args.runs,
                 seed: args.seed,

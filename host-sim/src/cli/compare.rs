@@ -28,6 +28,7 @@ use crate::agents::{
     AgentKind, CAPACITIES, DEFAULT_CAPACITY, Instantiate, ScalarKind, instantiate,
 };
 use crate::error::Error;
+use crate::task::TaskKind;
 use crate::experiment::run_seeds;
 use crate::report::{self, Output};
 
@@ -66,7 +67,9 @@ struct Lockstep<'a>(&'a Spec);
 impl Instantiate for Lockstep<'_> {
     type Output = Result<Comparison, falcon_reference::lockstep::Error>;
 
-    fn run<S: Scalar + Send + 'static, const CAP: usize>(self) -> Self::Output {
+    fn run<S: Scalar + Send + 'static, const D: usize, const A: usize, const CAP: usize>(
+        self,
+    ) -> Self::Output {
         // The engine compares the `f32` core; the menu is asked for `f32` only.
         minefield::run::<CAP>(self.0)
     }
@@ -109,7 +112,7 @@ pub fn compare(args: &CompareArgs) -> Result<(), Error> {
         strict: args.strict,
     };
     let result =
-        instantiate(ScalarKind::F32, args.capacity, Lockstep(&spec)).ok_or_else(|| {
+        instantiate(TaskKind::Minefield, ScalarKind::F32, args.capacity, Lockstep(&spec)).ok_or_else(|| {
             Error::usage(format!(
                 "capacity {} is not compiled in; choose one of {CAPACITIES:?}",
                 args.capacity

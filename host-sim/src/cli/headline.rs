@@ -6,6 +6,7 @@ use super::args::{FieldArgs, OptionArgs, ProtocolArgs, Reward};
 use super::run::{RunArgs, run};
 use crate::agents::{AgentKind, DEFAULT_CAPACITY, ScalarKind};
 use crate::error::Error;
+use crate::task::TaskKind;
 
 /// The default job: BQ-FALCON, delayed reward, 3000 trials x 10 runs; the JSON and the curves go
 /// to `out/`.
@@ -14,6 +15,8 @@ pub fn headline() -> Result<(), Error> {
         agent: AgentKind::Bq,
         reward: Reward::Delayed,
         protocol: ProtocolArgs {
+            task: TaskKind::Minefield,
+            eval_trials: 0,
             trials: 3000,
             runs: 10,
             seed: 1,

@@ -62,7 +62,8 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     for o in [&args.json, &args.csv].into_iter().flatten() {
         o.check()?;
     }
-    let plots = args.plot.as_deref().map(report::curve_paths);
+    let task = exp.task.kind();
+    let plots = args.plot.as_deref().map(|p| report::curve_paths(p, task));
     for path in plots.iter().flatten().chain(&args.save) {
         check_writable(path)?;
     }
@@ -70,19 +71,22 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
     let (results, timing, snapshot) =
         run_with_progress(&exp, args.protocol.quiet, &label, args.save.is_some());
     let blocks = experiment::summarize(&results);
+    let optimum = task.optimum();
     let mut out = report::human(&[args.json.as_ref(), args.csv.as_ref()]);
     writeln!(
         out,
-        "{}, {} reward, {} trials x {} runs, seed {}, capacity {}",
+        "{} on {}, {} reward, {} trials x {} runs, seed {}, capacity {}",
         args.agent.paper_name(),
+        task.name(),
         args.reward.name(),
         exp.trials,
         exp.runs,
         exp.seed,
         exp.agent.capacity
     )?;
-    write!(out, "{}", report::table(&blocks))?;
+    write!(out, "{}", report::table(&blocks, task))?;
     writeln!(out, "{}", report::throughput(&timing))?;
+    write!(out, "{}", report::eval_text(&results, optimum))?;
     if let Some(path) = &args.save {
         let bytes = snapshot
             .transpose()?
@@ -98,14 +102,15 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         )?;
     }
     if let Some(o) = &args.json {
-        let doc = report::to_json(report::config_json(&exp, args.reward), &blocks, &timing);
+        let config = report::config_json(&exp, args.reward);
+        let doc = report::to_json(config, task, &results, optimum, &timing);
         o.write(format!("{}\n", serde_json::to_string_pretty(&doc)?).as_bytes())?;
     }
     if let Some(o) = &args.csv {
         o.write(report::to_csv(&blocks).as_bytes())?;
     }
     if let Some(path) = &args.plot {
-        report::write_curves(path, &label, &[(label.clone(), &blocks)])?;
+        report::write_curves(path, &label, &[(label.clone(), &blocks)], task)?;
     }
     Ok(())
 }
