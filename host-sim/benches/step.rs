@@ -11,6 +11,7 @@
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use falcon_core::{Falcon, InputPolicy, Pattern, Scalar, Winner};
 use fixed::types::I16F16;
+use falcon_tasks::minefield::{Config as FieldConfig, Minefield};
 use host_sim::bench::{MAX_NODES, World, core_act, core_learn, core_step, grow};
 use std::hint::black_box;
 
@@ -19,7 +20,8 @@ const SIZES: [usize; 4] = [16, 64, 256, 1024];
 fn bench_scalar<S: Scalar>(c: &mut Criterion, name: &str) {
     let mut group = c.benchmark_group(format!("step-{name}"));
     for nodes in SIZES {
-        let (agent, world) = grow::<S>(nodes, 1);
+        let field = Minefield::new(FieldConfig::default(), 1).expect("the paper's field");
+        let (agent, world) = grow::<S, Minefield, 18, 5>(nodes, World::new(field, 1));
         group.bench_function(format!("predict/{nodes}"), |b| {
             b.iter(|| black_box(agent.q_values(black_box(world.state()), world.valid())))
         });
@@ -27,17 +29,18 @@ fn bench_scalar<S: Scalar>(c: &mut Criterion, name: &str) {
             b.iter_batched_ref(
                 || {
                     let (mut a, mut w) = (agent.clone(), world.clone());
-                    let (step, done) = core_act(&mut a, &mut w);
-                    (a, w, step, done)
+                    let moved = core_act(&mut a, &mut w);
+                    (a, w, moved)
                 },
-                |(a, w, step, done)| core_learn(a, w, step, *done),
+                |(a, w, moved)| core_learn(a, w, moved),
                 // One fresh copy per iteration, just written, so in cache, like the agent of a
                 // running device (a batch of copies would measure cache misses).
                 BatchSize::PerIteration,
             )
         });
         let net: Falcon<S, 18, 5, MAX_NODES> = agent.network().clone();
-        let (state, valid) = (*world.state(), world.valid());
+        let state: [f32; 18] = world.state().try_into().expect("the minefield's state");
+        let valid = world.valid();
         group.bench_function(format!("network-predict-learn/{nodes}"), |b| {
             b.iter_batched_ref(
                 || {
@@ -55,7 +58,7 @@ fn bench_scalar<S: Scalar>(c: &mut Criterion, name: &str) {
         group.bench_function(format!("sense-act-learn/{nodes}"), |b| {
             b.iter_batched_ref(
                 || (agent.clone(), world.clone()),
-                |(a, w): &mut (_, World)| core_step(a, w),
+                |(a, w): &mut (_, World<Minefield>)| core_step(a, w),
                 BatchSize::PerIteration,
             )
         });

@@ -18,14 +18,12 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use falcon_core::{ActionSet, Params, Scalar, TdFalcon};
-use falcon_tasks::minefield::{Config as FieldConfig, Minefield, Observation, Outcome, Step};
+use falcon_core::{ActionSet, Next, Params, Scalar, TdFalcon};
 use rand_core::SeedableRng;
 use rand_pcg::Pcg32;
 
 use crate::error::Error;
-use crate::falcon::next_of;
-use crate::learner::{After, View};
+use crate::task::{Task, TaskSpec, WithTask, with_task};
 use falcon_reference::lockstep::widen_nodes;
 use falcon_reference::{RefNext, RefParams, RefTdAgent, RefTdRule};
 
@@ -35,8 +33,12 @@ pub const BATCH: usize = 500;
 /// The largest network the command grows.
 pub const MAX_NODES: usize = 2048;
 
-/// The benchmarked agent: BQ-FALCON of the minefield's shape with room for [`MAX_NODES`].
-pub type Core<S = f32> = TdFalcon<S, 18, 5, MAX_NODES>;
+/// Steps the growing run may take before it settles for the nodes it has: a task with few
+/// states (FrozenLake's 16) never commits thousands of nodes.
+pub const GROW_STEPS: usize = 2_000_000;
+
+/// The benchmarked agent: BQ-FALCON of a task's shape with room for [`MAX_NODES`].
+pub type Core<S, const D: usize, const A: usize> = TdFalcon<S, D, A, MAX_NODES>;
 
 /// What was measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,147 +51,191 @@ pub struct BenchResult {
     pub reference_ns_per_step: f64,
     /// Roofline pass, ns.
     pub roofline_ns_per_step: f64,
-    /// Minefield step alone, ns (included in the two step times).
+    /// Task step alone, ns (included in the two step times).
     pub env_ns_per_step: f64,
 }
 
-/// One minefield interaction loop: the environment, its observation and the agent's RNG.
+/// One interaction loop: the environment, its encoded state and the agent's RNG.
 #[derive(Debug, Clone)]
-pub struct World {
-    env: Minefield,
-    obs: Observation,
+pub struct World<E> {
+    env: E,
+    state: Vec<f32>,
+    next: Vec<f32>,
+    valid: u32,
     rng: Pcg32,
 }
 
-impl World {
-    /// A world seeded by `seed`.
-    pub fn new(seed: u64) -> Self {
-        let env = Minefield::new(FieldConfig::default(), seed).expect("the default field is valid");
-        let obs = env.observation();
+/// What followed the last action of [`core_act`], for [`core_learn`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Moved {
+    reward: f32,
+    terminated: bool,
+    truncated: bool,
+    success: bool,
+    valid: u32,
+}
+
+impl Moved {
+    /// Whether the episode ended.
+    pub fn is_done(&self) -> bool {
+        self.terminated || self.truncated
+    }
+}
+
+impl<E: Task> World<E> {
+    /// `env` from `reset(Some(seed))`, the agent's RNG seeded from `seed`.
+    pub fn new(mut env: E, seed: u64) -> Self {
+        let observation = env.reset(Some(seed));
+        let mut state = vec![0.0; E::STATE_DIM];
+        env.encode(&observation, &mut state);
         Self {
+            valid: env.valid(),
             env,
-            obs,
+            next: state.clone(),
+            state,
             rng: Pcg32::seed_from_u64(seed ^ 0xBE7C),
         }
     }
 
-    /// Steps the environment with `action`; starts a new trial after a terminal step.
-    fn step(&mut self, action: usize) -> (Step, bool) {
+    /// Steps the environment with `action`: the next state goes to `next`.
+    fn step(&mut self, action: usize) -> Moved {
         let step = self.env.step(action).expect("agents choose valid actions");
-        let done = step.outcome.is_some();
-        self.obs = if done {
-            self.env.reset(None)
-        } else {
-            step.observation
-        };
-        (step, done)
+        self.env.encode(&step.observation, &mut self.next);
+        Moved {
+            reward: self.env.falcon_reward(&step),
+            terminated: step.terminated,
+            truncated: step.truncated,
+            success: step.is_done() && self.env.is_success(),
+            valid: step.valid,
+        }
     }
 
-    /// The current observation's state.
-    pub fn state(&self) -> &[f32; 18] {
-        &self.obs.state
+    /// Moves on to the next state, or to a new episode after the last step of one.
+    fn advance(&mut self, moved: &Moved) {
+        if moved.is_done() {
+            let observation = self.env.reset(None);
+            self.env.encode(&observation, &mut self.state);
+            self.valid = self.env.valid();
+        } else {
+            std::mem::swap(&mut self.state, &mut self.next);
+            self.valid = moved.valid;
+        }
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &[f32] {
+        &self.state
     }
 
     /// The actions valid now.
     pub fn valid(&self) -> ActionSet {
-        ActionSet::from_mask(u32::from(self.obs.valid))
+        ActionSet::from_mask(self.valid)
     }
 }
 
 /// One sense-act-learn step of the core agent in `world`.
-pub fn core_step<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World) {
-    let (step, done) = core_act(agent, world);
-    core_learn(agent, world, &step, done);
+pub fn core_step<S: Scalar, E: Task, const D: usize, const A: usize>(
+    agent: &mut Box<Core<S, D, A>>,
+    world: &mut World<E>,
+) {
+    let moved = core_act(agent, world);
+    core_learn(agent, world, &moved);
 }
 
-/// The first half of [`core_step`]: the agent acts and the world moves; returns the world's
-/// step and whether the trial ended.
-pub fn core_act<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World) -> (Step, bool) {
+/// The first half of [`core_step`]: the agent acts and the world moves; returns what followed.
+pub fn core_act<S: Scalar, E: Task, const D: usize, const A: usize>(
+    agent: &mut Box<Core<S, D, A>>,
+    world: &mut World<E>,
+) -> Moved {
     let a = agent
-        .act(&world.obs.state, world.valid(), &mut world.rng)
+        .act(world.state.as_slice(), world.valid(), &mut world.rng)
         .expect("valid input");
     world.step(a)
 }
 
-/// The second half of [`core_step`]: the agent learns from `step`.
-pub fn core_learn<S: Scalar>(agent: &mut Box<Core<S>>, world: &mut World, step: &Step, done: bool) {
+/// The second half of [`core_step`]: the agent learns from `moved`, and the world moves on.
+pub fn core_learn<S: Scalar, E: Task, const D: usize, const A: usize>(
+    agent: &mut Box<Core<S, D, A>>,
+    world: &mut World<E>,
+    moved: &Moved,
+) {
+    let valid = ActionSet::from_mask(moved.valid);
+    let next = match (moved.terminated, moved.truncated) {
+        (true, _) if moved.success => Next::Success,
+        (true, _) => Next::Failure,
+        (false, true) => Next::Truncated {
+            state: &world.next,
+            valid,
+        },
+        (false, false) => Next::Continue {
+            state: &world.next,
+            valid,
+        },
+    };
     agent
-        .learn(step.reward, next_of(after(step)), &mut world.rng)
+        .learn(moved.reward, next, &mut world.rng)
         .expect("valid input");
-    if done {
+    if moved.is_done() {
         agent.end_trial();
     }
+    world.advance(moved);
 }
 
-/// What followed a minefield step.
-fn after(step: &Step) -> After<'_> {
-    let next = View {
-        state: &step.observation.state,
-        valid: u32::from(step.observation.valid),
+fn to_f64(state: &[f32]) -> Vec<f64> {
+    state.iter().map(|&v| f64::from(v)).collect()
+}
+
+fn reference_step<E: Task>(agent: &mut RefTdAgent, world: &mut World<E>) {
+    let a = agent.act(&to_f64(&world.state), world.valid as u8, &mut world.rng);
+    let moved = world.step(a);
+    let s = to_f64(&world.next);
+    let valid = moved.valid as u8;
+    let next = match (moved.terminated, moved.truncated) {
+        (true, _) if moved.success => RefNext::Success,
+        (true, _) => RefNext::Failure,
+        (false, true) => RefNext::Truncated { state: &s, valid },
+        (false, false) => RefNext::Continue { state: &s, valid },
     };
-    match step.outcome {
-        Some(Outcome::Target) => After::Success,
-        Some(Outcome::Mine) => After::Failure,
-        Some(Outcome::Timeout) => After::Truncated(next),
-        None => After::Continue(next),
-    }
-}
-
-fn to_f64(state: &[f32; 18]) -> [f64; 18] {
-    state.map(f64::from)
-}
-
-fn reference_step(agent: &mut RefTdAgent, world: &mut World) {
-    let a = agent.act(&to_f64(&world.obs.state), world.obs.valid, &mut world.rng);
-    let (step, done) = world.step(a);
-    let o = &step.observation;
-    let s = to_f64(&o.state);
-    let next = match step.outcome {
-        Some(Outcome::Target) => RefNext::Success,
-        Some(Outcome::Mine) => RefNext::Failure,
-        Some(Outcome::Timeout) => RefNext::Truncated {
-            state: &s,
-            valid: o.valid,
-        },
-        None => RefNext::Continue {
-            state: &s,
-            valid: o.valid,
-        },
-    };
-    agent.learn(f64::from(step.reward), next, &mut world.rng);
-    if done {
+    agent.learn(f64::from(moved.reward), next, &mut world.rng);
+    if moved.is_done() {
         agent.end_trial();
     }
+    world.advance(&moved);
 }
 
-/// Grows a BQ-FALCON network to `nodes` committed nodes by learning the minefield.
-pub fn grow<S: Scalar>(nodes: usize, seed: u64) -> (Box<Core<S>>, World) {
+/// Grows a BQ-FALCON network to `nodes` committed nodes by learning the task of `world`, or
+/// as far as [`GROW_STEPS`] steps take it.
+pub fn grow<S: Scalar, E: Task, const D: usize, const A: usize>(
+    nodes: usize,
+    mut world: World<E>,
+) -> (Box<Core<S, D, A>>, World<E>) {
     let config = Params::delayed_reward()
         .check()
         .expect("the preset is valid");
-    let mut agent = Box::new(Core::<S>::new(&config));
-    let mut world = World::new(seed);
-    while agent.network().len() < nodes {
+    let mut agent = Box::new(Core::<S, D, A>::new(&config));
+    let mut steps = 0;
+    while agent.network().len() < nodes && steps < GROW_STEPS {
         core_step(&mut agent, &mut world);
+        steps += 1;
     }
     (agent, world)
 }
 
 /// The grown network as a reference agent.
-fn reference_copy(agent: &Core) -> RefTdAgent {
+fn reference_copy<const D: usize, const A: usize>(agent: &Core<f32, D, A>) -> RefTdAgent {
     let mut params = RefParams::delayed().with_rule(RefTdRule::BQ);
     params.capacity = MAX_NODES;
-    let mut r = RefTdAgent::new(params, 18, 5);
+    let mut r = RefTdAgent::new(params, D, A);
     r.set_epsilon(f64::from(agent.epsilon()));
     *r.network_mut().nodes_mut() = widen_nodes(agent.network().categories());
     r
 }
 
 /// Nanoseconds per step of `step` over `steps` steps, restarting from `fresh()` every batch.
-fn time_steps<A>(
+fn time_steps<T, E>(
     steps: usize,
-    mut fresh: impl FnMut() -> (A, World),
-    mut step: impl FnMut(&mut A, &mut World),
+    mut fresh: impl FnMut() -> (T, World<E>),
+    mut step: impl FnMut(&mut T, &mut World<E>),
 ) -> f64 {
     let mut elapsed = 0.0;
     let mut done = 0;
@@ -215,7 +261,10 @@ fn roofline(weights: &[f32], x: &[f32], out: &mut [f32]) {
     }
 }
 
-fn roofline_ns(agent: &Core, world: &World) -> f64 {
+fn roofline_ns<E, const D: usize, const A: usize>(
+    agent: &Core<f32, D, A>,
+    world: &World<E>,
+) -> f64 {
     let nodes = agent.network().categories();
     let weights: Vec<f32> = nodes
         .iter()
@@ -227,8 +276,9 @@ fn roofline_ns(agent: &Core, world: &World) -> f64 {
                 .copied()
         })
         .collect();
-    let mut x = world.obs.state.to_vec();
-    x.extend([1.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5]);
+    let mut x = world.state.clone();
+    x.extend((0..A).map(|a| if a == 0 { 1.0 } else { 0.0 }));
+    x.extend([0.5, 0.5]);
     let mut out = vec![0.0; nodes.len()];
     let passes = (20_000_000 / weights.len().max(1)).max(100);
     let start = Instant::now();
@@ -239,37 +289,54 @@ fn roofline_ns(agent: &Core, world: &World) -> f64 {
     start.elapsed().as_secs_f64() * 1e9 / passes as f64
 }
 
-fn env_ns(seed: u64) -> f64 {
-    let mut world = World::new(seed);
+fn env_ns<E: Task>(world: &World<E>) -> f64 {
+    let mut world = world.clone();
     let steps = 200_000;
     let start = Instant::now();
     for _ in 0..steps {
-        let a = world.obs.valid.trailing_zeros() as usize;
-        black_box(world.step(a));
+        let a = world.valid.trailing_zeros() as usize;
+        let moved = world.step(a);
+        world.advance(black_box(&moved));
     }
     start.elapsed().as_secs_f64() * 1e9 / steps as f64
 }
 
-/// Runs the benchmark on a network grown to `nodes` committed nodes (1 to [`MAX_NODES`]) from
-/// seed `seed`: `steps` timed steps of the core (at least one batch), a tenth of them of the
+/// Runs the benchmark on a network grown on `task` to `nodes` committed nodes (1 to
+/// [`MAX_NODES`]; fewer if the task does not make that many in [`GROW_STEPS`] steps) from seed
+/// `seed`: `steps` timed steps of the core (at least one batch), a tenth of them of the
 /// reference.
-pub fn measure(nodes: usize, steps: usize, seed: u64) -> Result<BenchResult, Error> {
+pub fn measure(task: &TaskSpec, nodes: usize, steps: usize, seed: u64) -> Result<BenchResult, Error> {
     if nodes == 0 || nodes > MAX_NODES {
         return Err(Error::usage(format!("--nodes must be in 1..={MAX_NODES}")));
     }
-    let (agent, world) = grow::<f32>(nodes, seed);
-    let steps = steps.max(BATCH);
-    let core = time_steps(steps, || (agent.clone(), world.clone()), core_step);
-    let reference = time_steps(
-        (steps / 10).max(BATCH),
-        || (reference_copy(&agent), world.clone()),
-        reference_step,
-    );
-    Ok(BenchResult {
-        nodes: agent.network().len(),
-        core_ns_per_step: core,
-        reference_ns_per_step: reference,
-        roofline_ns_per_step: roofline_ns(&agent, &world),
-        env_ns_per_step: env_ns(seed),
-    })
+    Ok(with_task(task, seed, Measure { nodes, steps, seed }))
+}
+
+/// [`measure`] on the task's type.
+struct Measure {
+    nodes: usize,
+    steps: usize,
+    seed: u64,
+}
+
+impl WithTask for Measure {
+    type Output = BenchResult;
+
+    fn run<T: Task, const D: usize, const A: usize>(self, env: T) -> BenchResult {
+        let (agent, world) = grow::<f32, T, D, A>(self.nodes, World::new(env, self.seed));
+        let steps = self.steps.max(BATCH);
+        let core = time_steps(steps, || (agent.clone(), world.clone()), core_step);
+        let reference = time_steps(
+            (steps / 10).max(BATCH),
+            || (reference_copy(&agent), world.clone()),
+            reference_step,
+        );
+        BenchResult {
+            nodes: agent.network().len(),
+            core_ns_per_step: core,
+            reference_ns_per_step: reference,
+            roofline_ns_per_step: roofline_ns(&agent, &world),
+            env_ns_per_step: env_ns(&world),
+        }
+    }
 }

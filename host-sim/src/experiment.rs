@@ -278,7 +278,7 @@ fn episode<T: Task>(
 impl WithTask for Play<'_> {
     type Output = (RunResult, RunSnapshot);
 
-    fn run<T: Task>(self, mut env: T) -> Self::Output {
+    fn run<T: Task, const D: usize, const A: usize>(self, mut env: T) -> Self::Output {
         let exp = self.exp;
         let start = Instant::now();
         let mut rng = Pcg32::seed_from_u64(self.agent_seed);

@@ -68,17 +68,17 @@ pub enum Inputs {
 
 impl Inputs {
     /// The number of values a network reads ([`Inputs::write`]).
-    pub fn len(self) -> usize {
+    pub fn count(self) -> usize {
         match self {
             Self::Minefield => SONARS + BEARINGS,
         }
     }
 
-    /// Writes the network's state inputs of the encoded `state` into `out[..self.len()]`.
+    /// Writes the network's state inputs of the encoded `state` into `out[..self.count()]`.
     pub fn write(self, state: &[f32], out: &mut [f64]) {
         match self {
             Self::Minefield => {
-                for (i, v) in out[..self.len()].iter_mut().enumerate() {
+                for (i, v) in out[..self.count()].iter_mut().enumerate() {
                     let src = if i < SONARS { i } else { i + SONARS };
                     *v = f64::from(state[src]);
                 }
@@ -131,7 +131,7 @@ impl TaskSpec {
 ///
 /// Every task is an `Env` whose encoding, FALCON reward and success are its own (each task
 /// module of `falcon_tasks` documents them).
-pub trait Task: Env + Send {
+pub trait Task: Env + Send + Clone {
     /// R-FALCON's r_{t−1} at the start of an episode: the reward value of the start state.
     fn start_reward(&self) -> f32;
     /// The length of the shortest path of the episode, for the normalized step (`None`: the task
@@ -150,22 +150,24 @@ impl Task for Minefield {
 }
 
 /// Builds the environment of `spec` from `seed` and runs `f` on it (the task types differ, so
-/// the code that plays them is generic: [`WithTask`]).
+/// the code that plays them is generic: [`WithTask`]). This is the one place that lists each
+/// task's type with its shape.
 pub fn with_task<F: WithTask>(spec: &TaskSpec, seed: u64, f: F) -> F::Output {
     match spec {
-        TaskSpec::Minefield(field) => f.run(
+        TaskSpec::Minefield(field) => f.run::<Minefield, { Minefield::STATE_DIM }, { Minefield::ACTIONS }>(
             Minefield::new(*field, seed).expect("the field config was validated"),
         ),
     }
 }
 
 /// Code generic over the task type, which [`with_task`] runs on the environment a
-/// [`TaskSpec`] names.
+/// [`TaskSpec`] names, with the task's shape as constants: `D = T::STATE_DIM` and
+/// `A = T::ACTIONS` (for code that needs them in types, such as a FALCON agent's).
 pub trait WithTask {
     /// What the code returns.
     type Output;
     /// Runs the code on `env`.
-    fn run<T: Task>(self, env: T) -> Self::Output;
+    fn run<T: Task, const D: usize, const A: usize>(self, env: T) -> Self::Output;
 }
 
 #[cfg(test)]
@@ -186,6 +188,6 @@ mod tests {
             assert_eq!(x[SONARS + i], if i == b { 1.0 } else { 0.0 });
         }
         assert_eq!(x[13], 7.0);
-        assert_eq!(Inputs::Minefield.len(), 13);
+        assert_eq!(Inputs::Minefield.count(), 13);
     }
 }

@@ -397,3 +397,56 @@ fn a_pipe_is_written_in_place_and_stays_a_pipe() {
     let kind = std::fs::symlink_metadata(&fifo).unwrap().file_type();
     assert!(kind.is_fifo(), "the pipe was replaced: {kind:?}");
 }
+
+/// The run document keeps what a reader needs to check a claim: each run's seed and blocks,
+/// the blocks over runs as their means, the mean return, and each run's greedy evaluation.
+#[test]
+fn run_json_keeps_each_run_and_its_evaluation() {
+    let out = host_sim(&[&SHORT[..], &["4", "--eval-trials", "7", "--json", "-"]].concat());
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["config"]["task"], "minefield");
+    assert_eq!(doc["config"]["eval_trials"], 7);
+    let runs = doc["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    let blocks = doc["blocks"].as_array().unwrap();
+    for (b, block) in blocks.iter().enumerate() {
+        for key in ["success", "failure", "timeout", "mean_return"] {
+            let mean = runs
+                .iter()
+                .map(|r| r["blocks"][b][key].as_f64().unwrap())
+                .sum::<f64>()
+                / 2.0;
+            assert!((block[key].as_f64().unwrap() - mean).abs() < 1e-12, "{key}");
+        }
+        // The minefield's failure is a hit mine, and the rates add up to one.
+        assert_eq!(block["hit_mine"], block["failure"]);
+        let sum: f64 = ["success", "failure", "timeout"]
+            .iter()
+            .map(|k| block[*k].as_f64().unwrap())
+            .sum();
+        assert!((sum - 1.0).abs() < 1e-12);
+        // With delayed reward a trial returns 1 on the target and 0 otherwise.
+        assert_eq!(block["mean_return"], block["success"]);
+    }
+    // The runs' seeds are run_seeds(4, k).
+    assert_eq!(runs[0]["seed"], 4);
+    assert_eq!(runs[1]["seed"], 4u64.wrapping_add(0x9E37_79B9_7F4A_7C15));
+    let eval = doc["eval"].as_array().unwrap();
+    assert_eq!(eval.len(), 2);
+    for (k, e) in eval.iter().enumerate() {
+        assert_eq!(e["run"], k);
+        assert_eq!(e["episodes"], 7);
+        let success = e["success"].as_f64().unwrap();
+        assert_eq!((success * 7.0).fract(), 0.0, "a count of 7 episodes");
+        assert_eq!(e["mean_return"], e["success"], "delayed reward");
+    }
+    assert!(doc.get("optimal_return").is_none(), "the minefield has no model");
+    // The evaluation is also in the readable report.
+    let report = text(&out.stderr);
+    assert!(report.contains("greedy evaluation, 7 episodes per run:"), "{report}");
+    // Without --eval-trials there is no evaluation.
+    let out = host_sim(&[&SHORT[..], &["4", "--json", "-"]].concat());
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(doc.get("eval").is_none());
+}

@@ -102,7 +102,7 @@ impl BpqParams {
 
     /// Network inputs: the state inputs, then the one-hot action.
     pub fn network_inputs(&self) -> usize {
-        self.inputs.len() + self.actions
+        self.inputs.count() + self.actions
     }
 
     /// The size of the network.
@@ -180,7 +180,7 @@ impl BpQ {
         x[state.len() + action] = 1.0;
     }
 
-    /// The state inputs of `view`, in the first `params.inputs.len()` values.
+    /// The state inputs of `view`, in the first `params.inputs.count()` values.
     fn state_inputs(&self, view: View<'_>) -> [f64; MAX_STATE_INPUTS] {
         let mut s = [0.0; MAX_STATE_INPUTS];
         self.params.inputs.write(view.state, &mut s);
@@ -191,7 +191,7 @@ impl BpQ {
     /// the first `actions` values.
     pub fn q_values(&mut self, view: View<'_>) -> [f64; MAX_ACTIONS] {
         let s = self.state_inputs(view);
-        self.q_of_state(&s[..self.params.inputs.len()])
+        self.q_of_state(&s[..self.params.inputs.count()])
     }
 
     /// Q(s, ·): the state part of the hidden net inputs once, then one column per action.
@@ -240,7 +240,7 @@ impl BpQ {
             self.initialized = true;
         }
         let s = self.state_inputs(view);
-        let s = &s[..self.params.inputs.len()];
+        let s = &s[..self.params.inputs.count()];
         let q = self.q_of_state(s);
         let actions = self.params.actions;
         let values = valid_values(view, &q[..actions]);

@@ -6,11 +6,16 @@ use serde_json::json;
 
 use crate::bench::measure;
 use crate::error::Error;
+use crate::task::{TaskKind, TaskSpec};
+use falcon_tasks::minefield::Config as FieldConfig;
 use crate::report::{self, Output};
 
 /// Options of `bench`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct BenchArgs {
+    /// The task whose shape and states the network is grown on.
+    #[arg(long, value_enum, default_value_t = TaskKind::Minefield)]
+    pub task: TaskKind,
     /// Committed nodes of the benchmarked network (at most 2048).
     #[arg(long, default_value_t = 256)]
     pub nodes: usize,
@@ -35,14 +40,19 @@ pub fn bench(args: &BenchArgs) -> Result<(), Error> {
     if let Some(o) = &args.json {
         o.check()?;
     }
-    let r = measure(args.nodes, args.steps, args.seed)?;
+    let spec = match args.task {
+        TaskKind::Minefield => TaskSpec::Minefield(FieldConfig::default()),
+        other => TaskSpec::of(other).expect("every task but the minefield has no configuration"),
+    };
+    let r = measure(&spec, args.nodes, args.steps, args.seed)?;
     let speedup = r.reference_ns_per_step / r.core_ns_per_step;
     let ratio = r.core_ns_per_step / r.roofline_ns_per_step;
     let mut out = report::human(&[args.json.as_ref()]);
     writeln!(
         out,
-        "network of {} committed nodes (BQ-FALCON, f32, grown on the minefield)",
-        r.nodes
+        "network of {} committed nodes (BQ-FALCON, f32, grown on {})",
+        r.nodes,
+        args.task.name()
     )?;
     writeln!(out, "  core step        {:>10.0} ns", r.core_ns_per_step)?;
     writeln!(
@@ -57,7 +67,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), Error> {
     )?;
     writeln!(
         out,
-        "  minefield step   {:>10.0} ns   (included in both step times)",
+        "  task step        {:>10.0} ns   (included in both step times)",
         r.env_ns_per_step
     )?;
     if let Some(o) = &args.json {
@@ -65,6 +75,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), Error> {
             "schema_version": report::SCHEMA_VERSION,
             "version": env!("CARGO_PKG_VERSION"),
             "command_line": report::command_line(),
+            "task": args.task,
             "seed": args.seed,
             "steps": args.steps,
             "nodes": r.nodes,

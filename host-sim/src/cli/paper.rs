@@ -10,6 +10,7 @@ use super::progress::run_with_progress;
 use crate::agents::AgentKind;
 use crate::error::Error;
 use crate::paper::{self, BaselineEntry, Entry};
+use crate::task::TaskKind;
 
 /// `paper`: the full comparison.
 #[derive(Debug, Clone, Args)]
@@ -38,6 +39,13 @@ const REWARDS: [Reward; 2] = [Reward::Immediate, Reward::Delayed];
 /// The `paper` command: runs everything and writes `report.md` and the figures into the output
 /// folder.
 pub fn paper(args: &PaperArgs) -> Result<(), Error> {
+    if args.protocol.task != TaskKind::Minefield {
+        return Err(Error::usage(format!(
+            "paper reproduces the minefield experiments of the paper, not {}; `tasks` reports \
+             the other tasks",
+            args.protocol.task.name()
+        )));
+    }
     crate::report::check_writable(&args.out.join("report.md"))?;
     let mut entries = Vec::new();
     let mut protocol = None;
