@@ -297,8 +297,10 @@ impl core::error::Error for CheckError {}
 pub const MAX_STATE_DIM: usize = 1024;
 
 /// Checks `env` against the contract of [`Env`] over `episodes` episodes of a uniformly random
-/// valid policy (its own `Pcg32` seeded with `seed`), the first from `reset(Some(seed))`, each
-/// at most `step_limit` steps:
+/// valid policy, the first from `reset(Some(seed))`, each at most `step_limit` steps. The
+/// policy's `Pcg32` is seeded with `seed_from_u64(!seed)`: with `seed` itself it would replay
+/// the stream of an environment seeded the usual way (`seed_from_u64(seed)`), and its actions
+/// would be tied to the environment's draws (FrozenLake's slips). It checks
 ///
 /// - the shape (`STATE_DIM ≥ 1`, `ACTIONS` in `1..=32`);
 /// - every encoded state in `[0, 1]`, every FALCON reward in `[0, 1]`;
@@ -350,7 +352,7 @@ fn play<E: Env>(
     episodes: u32,
     step_limit: u32,
 ) -> Result<(CheckReport, [u64; FINGERPRINTS]), CheckError> {
-    let mut rng = Pcg32::seed_from_u64(seed);
+    let mut rng = Pcg32::seed_from_u64(!seed);
     let mut state = [0.0f32; MAX_STATE_DIM];
     let mut prints = [FNV_OFFSET; FINGERPRINTS];
     let mut report = CheckReport {
