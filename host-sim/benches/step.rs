@@ -10,8 +10,8 @@
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use falcon_core::{Falcon, InputPolicy, Pattern, Scalar, Winner};
-use fixed::types::I16F16;
 use falcon_tasks::minefield::{Config as FieldConfig, Minefield};
+use fixed::types::I16F16;
 use host_sim::bench::{MAX_NODES, World, core_act, core_learn, core_step, grow};
 use std::hint::black_box;
 

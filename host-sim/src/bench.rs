@@ -305,7 +305,12 @@ fn env_ns<E: Task>(world: &World<E>) -> f64 {
 /// [`MAX_NODES`]; fewer if the task does not make that many in [`GROW_STEPS`] steps) from seed
 /// `seed`: `steps` timed steps of the core (at least one batch), a tenth of them of the
 /// reference.
-pub fn measure(task: &TaskSpec, nodes: usize, steps: usize, seed: u64) -> Result<BenchResult, Error> {
+pub fn measure(
+    task: &TaskSpec,
+    nodes: usize,
+    steps: usize,
+    seed: u64,
+) -> Result<BenchResult, Error> {
     if nodes == 0 || nodes > MAX_NODES {
         return Err(Error::usage(format!("--nodes must be in 1..={MAX_NODES}")));
     }

@@ -290,7 +290,14 @@ impl WithTask for Play<'_> {
         let mut total_steps = 0;
         for trial in 1..=exp.trials {
             let seed = (trial == 1).then_some(self.task_seed);
-            let e = episode(&mut env, learner.as_mut(), seed, true, &mut rng, &mut buffers);
+            let e = episode(
+                &mut env,
+                learner.as_mut(),
+                seed,
+                true,
+                &mut rng,
+                &mut buffers,
+            );
             acc.trials += 1;
             acc.steps += e.steps;
             acc.return_sum += e.ret;
@@ -321,7 +328,14 @@ impl WithTask for Play<'_> {
             let (mut success, mut return_sum) = (0u32, 0.0);
             for k in 0..exp.eval_trials {
                 let seed = (k == 0).then_some(eval_seed);
-                let e = episode(&mut env, learner.as_mut(), seed, false, &mut rng, &mut buffers);
+                let e = episode(
+                    &mut env,
+                    learner.as_mut(),
+                    seed,
+                    false,
+                    &mut rng,
+                    &mut buffers,
+                );
                 success += u32::from(e.success);
                 return_sum += e.ret;
             }
@@ -601,7 +615,10 @@ mod tests {
                 capacity: 16,
                 scalar: ScalarKind::F32,
             };
-            let snapshot = build(&spec, TaskKind::Minefield).unwrap().snapshot().unwrap();
+            let snapshot = build(&spec, TaskKind::Minefield)
+                .unwrap()
+                .snapshot()
+                .unwrap();
             match snapshot {
                 Some(bytes) => {
                     assert!(kind.is_falcon(), "{kind:?}");
@@ -614,7 +631,11 @@ mod tests {
                 capacity: CAPACITIES[0] + 1,
                 ..spec
             };
-            assert_eq!(build(&off_menu, TaskKind::Minefield).is_some(), !kind.is_falcon(), "{kind:?}");
+            assert_eq!(
+                build(&off_menu, TaskKind::Minefield).is_some(),
+                !kind.is_falcon(),
+                "{kind:?}"
+            );
         }
     }
 

@@ -422,7 +422,8 @@ mod tests {
     #[test]
     fn the_td_wrapper_is_the_core_agent() {
         let kind = AgentKind::S;
-        let mut learner = new_agent(&spec(kind, Params::delayed_reward(), ScalarKind::Fixed)).unwrap();
+        let mut learner =
+            new_agent(&spec(kind, Params::delayed_reward(), ScalarKind::Fixed)).unwrap();
         let moves = train(learner.as_mut(), 5);
         let config = config_with(kind.td_rule().unwrap());
         let mut core = Box::new(TdFalcon::<I16F16, STATE_DIM, ACTIONS, CAP>::new(&config));
@@ -443,9 +444,15 @@ mod tests {
         let bytes = learner.snapshot().unwrap().unwrap();
         let mut buf = vec![0; core.snapshot_len()];
         assert_eq!(bytes, core.save(&mut buf).unwrap());
-        let mut loaded = load(TaskKind::Minefield, ScalarKind::Fixed, CAP, SnapshotKind::TdFalcon, &bytes)
-            .unwrap()
-            .unwrap();
+        let mut loaded = load(
+            TaskKind::Minefield,
+            ScalarKind::Fixed,
+            CAP,
+            SnapshotKind::TdFalcon,
+            &bytes,
+        )
+        .unwrap()
+        .unwrap();
         // The loaded agent holds what was saved: nodes, counters, ε and the TD counters.
         assert_eq!(loaded.snapshot().unwrap().unwrap(), bytes);
         assert_eq!(
@@ -458,16 +465,37 @@ mod tests {
             played,
             greedy(|o, rng| core.act_greedy(&o.state, mask(o), rng).unwrap())
         );
-        assert!(load(TaskKind::Minefield, ScalarKind::Fixed, CAP + 1, SnapshotKind::TdFalcon, &bytes).is_none());
         assert!(
-            load(TaskKind::Minefield, ScalarKind::F32, CAP, SnapshotKind::TdFalcon, &bytes)
-                .unwrap()
-                .is_err()
+            load(
+                TaskKind::Minefield,
+                ScalarKind::Fixed,
+                CAP + 1,
+                SnapshotKind::TdFalcon,
+                &bytes
+            )
+            .is_none()
         );
         assert!(
-            load(TaskKind::Minefield, ScalarKind::Fixed, CAP, SnapshotKind::RFalcon, &bytes)
-                .unwrap()
-                .is_err()
+            load(
+                TaskKind::Minefield,
+                ScalarKind::F32,
+                CAP,
+                SnapshotKind::TdFalcon,
+                &bytes
+            )
+            .unwrap()
+            .is_err()
+        );
+        assert!(
+            load(
+                TaskKind::Minefield,
+                ScalarKind::Fixed,
+                CAP,
+                SnapshotKind::RFalcon,
+                &bytes
+            )
+            .unwrap()
+            .is_err()
         );
     }
 
@@ -493,9 +521,15 @@ mod tests {
         let bytes = learner.snapshot().unwrap().unwrap();
         let mut buf = vec![0; core.snapshot_len()];
         assert_eq!(bytes, core.save(&mut buf).unwrap());
-        let mut loaded = load(TaskKind::Minefield, ScalarKind::F32, CAP, SnapshotKind::RFalcon, &bytes)
-            .unwrap()
-            .unwrap();
+        let mut loaded = load(
+            TaskKind::Minefield,
+            ScalarKind::F32,
+            CAP,
+            SnapshotKind::RFalcon,
+            &bytes,
+        )
+        .unwrap()
+        .unwrap();
         assert_eq!(loaded.snapshot().unwrap().unwrap(), bytes);
         let played = greedy(|o, rng| loaded.act_greedy(view(o), rng));
         assert_eq!(
@@ -505,9 +539,15 @@ mod tests {
         let mut buf = vec![0; core.network().snapshot_len()];
         let network = core.network().save(&mut buf).unwrap();
         assert!(
-            load(TaskKind::Minefield, ScalarKind::F32, CAP, SnapshotKind::Network, network)
-                .unwrap()
-                .is_err(),
+            load(
+                TaskKind::Minefield,
+                ScalarKind::F32,
+                CAP,
+                SnapshotKind::Network,
+                network
+            )
+            .unwrap()
+            .is_err(),
             "a bare network is no agent"
         );
         learner.begin_trial(0.25);

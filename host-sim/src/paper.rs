@@ -209,7 +209,10 @@ fn find(entries: &[Entry], kind: AgentKind, reward: Reward) -> Option<&Entry> {
 }
 
 fn markdown(p: &Experiment, entries: &[Entry], figures: &[String]) -> String {
-    let field = p.task.field().expect("the paper's experiments run on the minefield");
+    let field = p
+        .task
+        .field()
+        .expect("the paper's experiments run on the minefield");
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -605,8 +608,8 @@ mod tests {
     use falcon_tasks::minefield::Config as FieldConfig;
 
     use super::*;
-    use crate::task::TaskSpec;
     use crate::agents::{AgentSpec, ScalarKind};
+    use crate::task::TaskSpec;
 
     fn exp(kind: AgentKind, reward: Reward, trials: u32) -> Experiment {
         Experiment {

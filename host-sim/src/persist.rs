@@ -37,8 +37,8 @@ use crate::error::Error;
 use crate::experiment::EVAL_SALT;
 use crate::falcon::{self, FalconAgent};
 use crate::learner::View;
-use crate::task::TaskKind;
 use crate::report;
+use crate::task::TaskKind;
 
 /// The largest file `load_agent` reads: a snapshot of the largest capacity of the menu.
 pub const MAX_FILE_LEN: usize =
@@ -47,7 +47,6 @@ pub const MAX_FILE_LEN: usize =
 /// Stack of the thread that loads and runs a snapshot: a network of the largest capacity is
 /// built on the stack before it is boxed.
 const LOAD_STACK: usize = 64 << 20;
-
 
 /// Writes snapshot `bytes` to `path` atomically, after checking that they load.
 pub fn save_file(path: &Path, bytes: &[u8]) -> Result<SnapshotInfo, Error> {
@@ -111,9 +110,7 @@ pub fn load_agent(bytes: &[u8]) -> Result<(SnapshotInfo, Box<dyn FalconAgent>), 
         _ => None,
     };
     let agent = scalar
-        .and_then(|scalar| {
-            falcon::load(TaskKind::Minefield, scalar, capacity, info.kind, bytes)
-        })
+        .and_then(|scalar| falcon::load(TaskKind::Minefield, scalar, capacity, info.kind, bytes))
         .ok_or_else(|| Error::run(format!("capacity {capacity} is not compiled in")))??;
     Ok((info, agent))
 }

@@ -21,10 +21,10 @@ use serde_json::{Value, json};
 
 use crate::error::Error;
 use crate::experiment::{BlockSummary, Experiment, RunResult};
-use crate::task::{Optimum, TaskKind};
 pub use crate::file::{is_special, write_atomic};
 use crate::options::Reward;
 use crate::plot::{Chart, Point, Series};
+use crate::task::{Optimum, TaskKind};
 
 /// Timing of an experiment.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,7 +97,10 @@ pub fn table(blocks: &[BlockSummary], task: TaskKind) -> String {
 /// The lines of the greedy evaluation under the table (empty without one): each run's mean
 /// return and success, their mean, and the optimum of a discrete task beside them.
 pub fn eval_text(results: &[RunResult], optimum: Option<Optimum>) -> String {
-    let evals: Vec<_> = results.iter().filter_map(|r| r.eval.map(|e| (r.run, e))).collect();
+    let evals: Vec<_> = results
+        .iter()
+        .filter_map(|r| r.eval.map(|e| (r.run, e)))
+        .collect();
     let mut out = String::new();
     let Some((_, first)) = evals.first() else {
         return out;
@@ -541,9 +544,9 @@ mod tests {
     use falcon_tasks::minefield::{Config as FieldConfig, RewardScheme};
 
     use super::*;
-    use crate::task::TaskSpec;
     use crate::agents::{AgentKind, AgentSpec, ScalarKind};
     use crate::experiment;
+    use crate::task::TaskSpec;
 
     fn tiny() -> Experiment {
         let mut params = Params::immediate_reward();
@@ -606,7 +609,8 @@ mod tests {
         let series = [("Q".to_string(), blocks.as_slice())];
         let dir = std::env::temp_dir().join(format!("falcon-curves-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let written = write_curves(&dir.join("q.svg"), "title", &series, TaskKind::Minefield).unwrap();
+        let written =
+            write_curves(&dir.join("q.svg"), "title", &series, TaskKind::Minefield).unwrap();
         let names: Vec<_> = written
             .iter()
             .map(|p| p.strip_prefix(&dir).unwrap())

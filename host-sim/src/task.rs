@@ -13,9 +13,7 @@ use falcon_tasks::env::Env;
 use falcon_tasks::minefield::{BEARINGS, Config as FieldConfig, Minefield, SONARS};
 
 /// A task of the simulator.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, clap::ValueEnum, serde::Serialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TaskKind {
     /// The minefield navigation task of the paper (`docs/algorithm.md` §7).
@@ -154,9 +152,10 @@ impl Task for Minefield {
 /// task's type with its shape.
 pub fn with_task<F: WithTask>(spec: &TaskSpec, seed: u64, f: F) -> F::Output {
     match spec {
-        TaskSpec::Minefield(field) => f.run::<Minefield, { Minefield::STATE_DIM }, { Minefield::ACTIONS }>(
-            Minefield::new(*field, seed).expect("the field config was validated"),
-        ),
+        TaskSpec::Minefield(field) => f
+            .run::<Minefield, { Minefield::STATE_DIM }, { Minefield::ACTIONS }>(
+                Minefield::new(*field, seed).expect("the field config was validated"),
+            ),
     }
 }
 

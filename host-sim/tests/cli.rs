@@ -441,10 +441,16 @@ fn run_json_keeps_each_run_and_its_evaluation() {
         assert_eq!((success * 7.0).fract(), 0.0, "a count of 7 episodes");
         assert_eq!(e["mean_return"], e["success"], "delayed reward");
     }
-    assert!(doc.get("optimal_return").is_none(), "the minefield has no model");
+    assert!(
+        doc.get("optimal_return").is_none(),
+        "the minefield has no model"
+    );
     // The evaluation is also in the readable report.
     let report = text(&out.stderr);
-    assert!(report.contains("greedy evaluation, 7 episodes per run:"), "{report}");
+    assert!(
+        report.contains("greedy evaluation, 7 episodes per run:"),
+        "{report}"
+    );
     // Without --eval-trials there is no evaluation.
     let out = host_sim(&[&SHORT[..], &["4", "--json", "-"]].concat());
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -257,9 +257,18 @@ fn the_checker_refuses_a_bad_shape() {
             0.0
         }
     }
-    assert_eq!(check_env(&mut Wide::<0, 1>, 1, 1, 1), Err(CheckError::Shape));
-    assert_eq!(check_env(&mut Wide::<33, 1>, 1, 1, 1), Err(CheckError::Shape));
-    assert_eq!(check_env(&mut Wide::<2, 0>, 1, 1, 1), Err(CheckError::Shape));
+    assert_eq!(
+        check_env(&mut Wide::<0, 1>, 1, 1, 1),
+        Err(CheckError::Shape)
+    );
+    assert_eq!(
+        check_env(&mut Wide::<33, 1>, 1, 1, 1),
+        Err(CheckError::Shape)
+    );
+    assert_eq!(
+        check_env(&mut Wide::<2, 0>, 1, 1, 1),
+        Err(CheckError::Shape)
+    );
     assert_eq!(
         check_env(&mut Wide::<2, 1025>, 1, 1, 1),
         Err(CheckError::StateTooLong)
@@ -323,8 +332,14 @@ fn errors_say_what_is_wrong() {
         "the episode is over; reset the environment"
     );
     let all = [
-        (CheckError::Shape, "STATE_DIM must be at least 1 and ACTIONS in 1..=32"),
-        (CheckError::StateTooLong, "STATE_DIM is above the checker's 1024"),
+        (
+            CheckError::Shape,
+            "STATE_DIM must be at least 1 and ACTIONS in 1..=32",
+        ),
+        (
+            CheckError::StateTooLong,
+            "STATE_DIM is above the checker's 1024",
+        ),
         (
             CheckError::StateOutOfRange {
                 episode: 1,
@@ -385,7 +400,10 @@ fn the_trait_steps_are_the_tasks_steps() {
     let via = Env::step(&mut b, action).unwrap();
     assert_eq!(via.observation, own.observation);
     assert_eq!(via.reward, f64::from(own.reward));
-    assert_eq!((via.terminated, via.truncated), (own.terminated, own.truncated));
+    assert_eq!(
+        (via.terminated, via.truncated),
+        (own.terminated, own.truncated)
+    );
     assert_eq!(via.valid, u32::from(own.observation.valid));
     let mut state = [0.0; 18];
     b.encode(&via.observation, &mut state);

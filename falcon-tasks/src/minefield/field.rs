@@ -9,8 +9,8 @@ use super::geometry::{
     utility,
 };
 use super::{ACTIONS, MAX_SIZE, SONARS, STATE_DIM};
-use crate::env::{Env, Step as EnvStep};
 pub use crate::env::StepError;
+use crate::env::{Env, Step as EnvStep};
 
 /// The seed of the random stream of an environment built by [`Minefield::with_layout`]: its
 /// first `reset(None)` draws from `Pcg32::seed_from_u64(LAYOUT_SEED)`.
@@ -81,7 +81,6 @@ pub struct Step {
     /// How the trial ended, if it did with this move.
     pub outcome: Option<Outcome>,
 }
-
 
 /// The minefield as an [`Env`]: the observation is the [`Observation`] itself (its state is
 /// already FALCON's, §7.3, so [`Env::encode`] copies it), the reward is the scheme's (already in

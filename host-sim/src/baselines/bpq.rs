@@ -317,8 +317,8 @@ impl Learner for BpQ {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learner::testing::{after, view};
     use crate::baselines::ndp::state_inputs;
+    use crate::learner::testing::{after, view};
     use falcon_core::Params;
     use falcon_tasks::minefield::{Config as FieldConfig, Minefield, RewardScheme, Step};
     use rand_core::SeedableRng;
@@ -330,7 +330,10 @@ mod tests {
     }
 
     fn params() -> BpqParams {
-        BpqParams::from_config(&Params::delayed_reward().check().unwrap(), TaskKind::Minefield)
+        BpqParams::from_config(
+            &Params::delayed_reward().check().unwrap(),
+            TaskKind::Minefield,
+        )
     }
 
     #[test]

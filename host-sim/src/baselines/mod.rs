@@ -101,11 +101,7 @@ pub fn model_size(kind: AgentKind, config: &Config, task: TaskKind) -> Option<Mo
 /// The parameters of the baseline `kind` built from `config`, as a JSON object for the `config`
 /// part of the `run` document (the FALCON fields there do not apply to the baselines); `None`
 /// for the FALCON agents.
-pub fn params_json(
-    kind: AgentKind,
-    config: &Config,
-    task: TaskKind,
-) -> Option<serde_json::Value> {
+pub fn params_json(kind: AgentKind, config: &Config, task: TaskKind) -> Option<serde_json::Value> {
     use serde_json::json;
     let size = model_size(kind, config, task)?;
     let value = match kind {

@@ -6,9 +6,9 @@ use serde_json::json;
 
 use crate::bench::measure;
 use crate::error::Error;
+use crate::report::{self, Output};
 use crate::task::{TaskKind, TaskSpec};
 use falcon_tasks::minefield::Config as FieldConfig;
-use crate::report::{self, Output};
 
 /// Options of `bench`.
 #[derive(Debug, Clone, clap::Args)]

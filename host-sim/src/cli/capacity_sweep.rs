@@ -10,9 +10,9 @@ use super::args::{FieldArgs, OptionArgs, ProtocolArgs, Reward, experiment};
 use super::progress::run_with_progress;
 use crate::agents::{AgentKind, CAPACITIES, ScalarKind};
 use crate::error::Error;
-use crate::task::TaskKind;
 use crate::report;
 use crate::sweep::{SWEEP_CAPACITIES, SweepRow, table};
+use crate::task::TaskKind;
 
 /// `capacity-sweep`: one experiment per capacity and scalar.
 #[derive(Debug, Clone, Args)]
