@@ -11,7 +11,12 @@
 //! This module imports only `crate::task`.
 
 use falcon_core::{Config, Scalar, TdRule};
-use falcon_tasks::minefield;
+use falcon_tasks::cartpole::CartPole;
+use falcon_tasks::cliff_walking::CliffWalking;
+use falcon_tasks::env::Env;
+use falcon_tasks::frozen_lake::{FrozenLake4, FrozenLake8};
+use falcon_tasks::minefield::Minefield;
+use falcon_tasks::mountain_car::MountainCar;
 use fixed::types::I16F16;
 
 use crate::task::TaskKind;
@@ -191,8 +196,13 @@ macro_rules! capacity_menu {
 }
 
 capacity_menu! {
-    Minefield: (minefield::STATE_DIM, minefield::ACTIONS)
+    Minefield: (Minefield::STATE_DIM, Minefield::ACTIONS)
         [16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192];
+    Cartpole: (CartPole::STATE_DIM, CartPole::ACTIONS) [64, 512, 8192];
+    MountainCar: (MountainCar::STATE_DIM, MountainCar::ACTIONS) [64, 512, 8192];
+    CliffWalking: (CliffWalking::STATE_DIM, CliffWalking::ACTIONS) [64, 512, 8192];
+    FrozenLake4: (FrozenLake4::STATE_DIM, FrozenLake4::ACTIONS) [64, 512, 8192];
+    FrozenLake8: (FrozenLake8::STATE_DIM, FrozenLake8::ACTIONS) [64, 512, 8192];
 }
 
 #[cfg(test)]

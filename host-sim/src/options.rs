@@ -7,7 +7,7 @@
 //! below `cli`, which re-exports them with its other argument groups.
 
 use clap::{Args, ValueEnum};
-use falcon_core::{CapacityPolicy, Params, QReadout, SarsaMode};
+use falcon_core::{CapacityPolicy, Exploration, Params, QReadout, SarsaMode};
 use falcon_tasks::minefield::RewardScheme;
 
 /// The reward scheme of the task (§7.5).
@@ -106,6 +106,14 @@ pub struct OptionArgs {
     /// What a full network does with a new category (default: redundant).
     #[arg(long, value_enum)]
     pub capacity_policy: Option<CapacityPolicyArg>,
+    /// Baseline vigilance ρ̄ of the state field (default 0.2): how alike two states must be to
+    /// share a category node (the tasks other than the minefield may want a finer grain).
+    #[arg(long)]
+    pub vigilance: Option<f32>,
+    /// ε-greedy decay per trial (default 0.0005: ε falls from 0.5 to its floor 0.005 in 990
+    /// trials).
+    #[arg(long)]
+    pub epsilon_decay: Option<f32>,
 }
 
 impl OptionArgs {
@@ -131,6 +139,14 @@ impl OptionArgs {
         p.reactive.learn_on_terminal_only |= self.terminal_only;
         if let Some(c) = self.capacity_policy {
             p.on_capacity = c.policy();
+        }
+        if let Some(v) = self.vigilance {
+            p.vigilance[0] = v;
+        }
+        if let (Some(d), Exploration::EpsilonGreedy { decay, .. }) =
+            (self.epsilon_decay, &mut p.exploration)
+        {
+            *decay = d;
         }
     }
 }
@@ -171,6 +187,12 @@ mod tests {
         expected.overwrite_on_perfect_state_match = true;
         expected.reactive.learn_on_terminal_only = true;
         expected.on_capacity = CapacityPolicy::RefuseToLearn;
+        expected.vigilance[0] = 0.75;
+        expected.exploration = Exploration::EpsilonGreedy {
+            start: 0.5,
+            decay: 0.002,
+            min: 0.005,
+        };
         assert_ne!(expected, preset);
         let all = OptionArgs {
             discount: Some(0.3),
@@ -180,6 +202,8 @@ mod tests {
             overwrite: true,
             terminal_only: true,
             capacity_policy: Some(CapacityPolicyArg::Refuse),
+            vigilance: Some(0.75),
+            epsilon_decay: Some(0.002),
         };
         assert_eq!(with(all), expected);
         for (readout, q) in [

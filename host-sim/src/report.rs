@@ -130,7 +130,7 @@ pub fn eval_text(results: &[RunResult], optimum: Option<Optimum>) -> String {
         let _ = writeln!(
             out,
             "  optimum (value iteration): mean return {:>9.3}, success {:>6.1}%",
-            o.mean_return,
+            o.expected_return,
             100.0 * o.success
         );
     }
@@ -216,7 +216,7 @@ pub fn to_json(
             .collect();
     }
     if let Some(o) = optimal {
-        doc["optimal_return"] = json!(o.mean_return);
+        doc["optimal_return"] = json!(o.expected_return);
         doc["optimal_success"] = json!(o.success);
     }
     doc

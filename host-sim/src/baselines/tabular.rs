@@ -22,6 +22,11 @@
 //! The runs of these defaults and of the variants (levels, α, ε decay) are in
 //! `docs/experiments.md` (section Tabular Q-learning).
 //!
+//! **Other tasks** (`crate::task::Inputs`): a discrete task's state is its index (the one-hot
+//! position); a complement-coded box of `n` values cuts each scaled value `x ∈ [0, 1]` into `B`
+//! equal bins, `min(⌊x·B⌋, B − 1)`, with the first value the most significant digit (`B^n`
+//! states: CartPole `10^4`, MountainCar `20^2`).
+//!
 //! The learner draws random numbers only for its decisions. `LearnerStats::nodes` reports the
 //! number of table entries updated at least once.
 
@@ -79,6 +84,8 @@ impl TabularParams {
     pub fn states(&self) -> usize {
         match self.inputs {
             Inputs::Minefield => (self.levels.max(1) as usize).pow(SONARS as u32) * BEARINGS,
+            Inputs::Box { values, bins } => bins.pow(values as u32),
+            Inputs::Discrete { states } => states,
         }
     }
 
@@ -91,6 +98,13 @@ impl TabularParams {
     pub fn state_index(&self, state: &[f32]) -> usize {
         match self.inputs {
             Inputs::Minefield => minefield_index(state, self.levels),
+            Inputs::Box { values, bins } => state[..values]
+                .iter()
+                .fold(0, |index, &x| index * bins + bin(x, bins)),
+            Inputs::Discrete { states } => state[..states]
+                .iter()
+                .position(|&v| v == 1.0)
+                .expect("a discrete state is one-hot"),
         }
     }
 
@@ -108,9 +122,25 @@ impl TabularParams {
                     self.actions,
                     self.levels
                 ),
+                Inputs::Box { values, bins } => format!(
+                    "{} states x {} actions ({bins} bins on each of {values} values), {entries} \
+                     entries",
+                    self.states(),
+                    self.actions,
+                ),
+                Inputs::Discrete { .. } => format!(
+                    "{} states x {} actions, {entries} entries",
+                    self.states(),
+                    self.actions,
+                ),
             },
         }
     }
+}
+
+/// The bin of a scaled value `x ∈ [0, 1]` among `bins` equal bins: `min(⌊x·bins⌋, bins − 1)`.
+pub fn bin(x: f32, bins: usize) -> usize {
+    ((f64::from(x) * bins as f64) as usize).min(bins - 1)
 }
 
 /// The sonar level of a reading `s = 1/d`: `min(d, levels) − 1` (a reading of 0, "nothing in
@@ -362,6 +392,35 @@ mod tests {
         // 0.5 + 0.1·(1 + 0.9·1 − 0.5)
         assert!((agent.q_values(view(&s2))[a] - 0.64).abs() < 1e-6);
         assert_eq!(agent.visited(), 2);
+    }
+
+    /// The bins of a box and the index of a one-hot state, and the table sizes of the tasks.
+    #[test]
+    fn other_tasks_discretize_their_inputs() {
+        assert_eq!(
+            [0.0, 0.099, 0.1, 0.55, 0.999, 1.0].map(|x| bin(x, 10)),
+            [0, 0, 1, 5, 9, 9]
+        );
+        let config = Params::delayed_reward().check().unwrap();
+        let cart = TabularParams::from_config(&config, TaskKind::Cartpole);
+        assert_eq!((cart.states(), cart.entries()), (10_000, 20_000));
+        // x, ẋ, θ, θ̇ = 0.05, 0.15, 0.95, 1.0: bins 0, 1, 9, 9, the first the most significant.
+        let state = [0.05, 0.15, 0.95, 1.0, 0.95, 0.85, 0.05, 0.0];
+        assert_eq!(cart.state_index(&state), 199);
+        let car = TabularParams::from_config(&config, TaskKind::MountainCar);
+        assert_eq!((car.states(), car.entries()), (400, 1200));
+        assert_eq!(car.state_index(&[0.5, 0.26, 0.5, 0.74]), 10 * 20 + 5);
+        let lake = TabularParams::from_config(&config, TaskKind::FrozenLake8);
+        assert_eq!((lake.states(), lake.entries()), (64, 256));
+        let mut one_hot = [0.0; 64];
+        one_hot[37] = 1.0;
+        assert_eq!(lake.state_index(&one_hot), 37);
+        let cliff = TabularParams::from_config(&config, TaskKind::CliffWalking);
+        assert_eq!(cliff.model_size().description, "48 states x 4 actions, 192 entries");
+        assert_eq!(
+            cart.model_size().description,
+            "10000 states x 2 actions (10 bins on each of 4 values), 20000 entries"
+        );
     }
 
     #[test]

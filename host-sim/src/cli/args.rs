@@ -124,15 +124,17 @@ pub fn experiment(
             )
         }));
     }
-    if kind == AgentKind::Ndp && task != TaskKind::Minefield {
+    if task != TaskKind::Minefield && matches!(kind, AgentKind::R | AgentKind::Ndp) {
         return Err(Error::usage(format!(
-            "Direct NDP has the minefield's networks; it runs on the minefield, not {}",
+            "{} runs on the minefield only (R-FALCON learns from the utility of every position, \
+             direct NDP has the minefield's networks), not on {}",
+            kind.paper_name(),
             task.name()
         )));
     }
     let spec = match task {
         TaskKind::Minefield => TaskSpec::Minefield(protocol.field.config(reward.scheme())?),
-        other => TaskSpec::of(other).expect("every task but the minefield has no configuration"),
+        other => TaskSpec::of(other, reward.scheme()),
     };
     for (name, value) in [
         ("trials", protocol.trials),

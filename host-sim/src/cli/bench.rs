@@ -40,10 +40,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), Error> {
     if let Some(o) = &args.json {
         o.check()?;
     }
-    let spec = match args.task {
-        TaskKind::Minefield => TaskSpec::Minefield(FieldConfig::default()),
-        other => TaskSpec::of(other).expect("every task but the minefield has no configuration"),
-    };
+    let spec = TaskSpec::of(args.task, FieldConfig::default().reward);
     let r = measure(&spec, args.nodes, args.steps, args.seed)?;
     let speedup = r.reference_ns_per_step / r.core_ns_per_step;
     let ratio = r.core_ns_per_step / r.roofline_ns_per_step;
