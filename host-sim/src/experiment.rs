@@ -639,6 +639,103 @@ mod tests {
         }
     }
 
+    /// A learner that plays a fixed sequence of actions and records what it is told.
+    struct Script {
+        actions: Vec<usize>,
+        next: usize,
+        greedy_calls: usize,
+        /// (reward, what followed: 'C'ontinue, 'T'runcated, 'S'uccess, 'F'ailure, the one-hot
+        /// index of the next state).
+        learned: Vec<(f32, char, Option<usize>)>,
+        ended: usize,
+    }
+
+    impl Script {
+        fn new(actions: &[usize]) -> Self {
+            Self {
+                actions: actions.to_vec(),
+                next: 0,
+                greedy_calls: 0,
+                learned: Vec::new(),
+                ended: 0,
+            }
+        }
+    }
+
+    impl Learner for Script {
+        fn begin_trial(&mut self, _start_reward: f32) {}
+        fn act(&mut self, view: View<'_>, _rng: &mut Pcg32) -> usize {
+            assert_eq!(view.valid, 0b1111);
+            let a = self.actions[self.next % self.actions.len()];
+            self.next += 1;
+            a
+        }
+        fn act_greedy(&mut self, view: View<'_>, rng: &mut Pcg32) -> usize {
+            self.greedy_calls += 1;
+            self.act(view, rng)
+        }
+        fn learn(&mut self, reward: f32, after: After<'_>, _rng: &mut Pcg32) {
+            let (kind, next) = match after {
+                After::Continue(v) => ('C', Some(v)),
+                After::Truncated(v) => ('T', Some(v)),
+                After::Success => ('S', None),
+                After::Failure => ('F', None),
+            };
+            let index = next.map(|v| v.state.iter().position(|&x| x == 1.0).unwrap());
+            self.learned.push((reward, kind, index));
+        }
+        fn end_trial(&mut self) {
+            self.ended += 1;
+        }
+        fn stats(&self) -> LearnerStats {
+            LearnerStats::default()
+        }
+    }
+
+    /// The protocol of an episode on a Gymnasium task, step by step: the FALCON reward of each
+    /// step, what followed it, the encoded next state, the return in the task's own rewards,
+    /// truncation, and greedy play without learning.
+    #[test]
+    fn an_episode_follows_the_protocol() {
+        use falcon_tasks::cliff_walking::{CliffWalking, DOWN, LEFT, RIGHT, UP};
+        let mut rng = Pcg32::seed_from_u64(1);
+        let mut buffers = (vec![0.0; 48], vec![0.0; 48]);
+        // The shortest safe path: up, eleven times right, down.
+        let mut path = vec![UP];
+        path.extend([RIGHT; 11]);
+        path.push(DOWN);
+        let mut env = CliffWalking::new();
+        let mut learner = Script::new(&path);
+        let e = episode(&mut env, &mut learner, Some(3), true, &mut rng, &mut buffers);
+        assert!(e.success && e.terminated);
+        assert_eq!((e.steps, e.ret), (13, -13.0));
+        assert_eq!(learner.learned.len(), 13);
+        assert_eq!(learner.learned[0], (0.01, 'C', Some(24)));
+        assert_eq!(learner.learned[11], (0.01, 'C', Some(35)));
+        assert_eq!(learner.learned[12], (0.01, 'S', None));
+        assert_eq!(learner.ended, 1);
+        // Right from the start is the cliff: −100, FALCON reward 0, back on the start.
+        let mut learner = Script::new(&[RIGHT]);
+        let mut short = CliffWalking::with_step_limit(3);
+        let e = episode(&mut short, &mut learner, None, true, &mut rng, &mut buffers);
+        assert!(!e.success && !e.terminated, "truncated");
+        assert_eq!((e.steps, e.ret), (3, -300.0));
+        assert_eq!(
+            learner.learned,
+            [(0.0, 'C', Some(36)), (0.0, 'C', Some(36)), (0.0, 'T', Some(36))]
+        );
+        // Against the wall: −1 per step, the state stays.
+        let mut learner = Script::new(&[LEFT]);
+        let e = episode(&mut short, &mut learner, None, true, &mut rng, &mut buffers);
+        assert_eq!(e.ret, -3.0);
+        assert_eq!(learner.learned[2], (0.01, 'T', Some(36)));
+        // Greedy play learns nothing and ends no trial.
+        let mut learner = Script::new(&path);
+        let e = episode(&mut env, &mut learner, None, false, &mut rng, &mut buffers);
+        assert!(e.success);
+        assert_eq!((learner.greedy_calls, learner.learned.len(), learner.ended), (13, 0, 0));
+    }
+
     #[test]
     fn first_block_reaching_finds_the_first() {
         let block = |last_trial, success| BlockStats {

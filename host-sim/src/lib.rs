@@ -25,6 +25,7 @@
 //! - [`mod@bench`]: the core's step against the `f64` reference (`falcon-reference`) and a
 //!   roofline;
 //! - [`paper`]: the report of every agent in both reward settings beside the paper's claims;
+//! - [`gym`]: the protocols, targets and report of Gymnasium's tasks (`tasks`);
 //! - [`cli`]: the command line, one module per subcommand.
 //!
 //! The command-line program (`cargo run --release -p host-sim -- --help`) wraps these.
@@ -37,6 +38,7 @@ pub mod error;
 pub mod experiment;
 pub mod falcon;
 pub mod file;
+pub mod gym;
 pub mod learner;
 pub mod options;
 pub mod paper;

@@ -114,6 +114,13 @@ pub struct OptionArgs {
     /// trials).
     #[arg(long)]
     pub epsilon_decay: Option<f32>,
+    /// Baseline vigilance ρ̄ of the reward field (default 0.5): how close two Q values must be to
+    /// share a category node.
+    #[arg(long)]
+    pub reward_vigilance: Option<f32>,
+    /// TD learning rate α of the value estimates (default 0.5).
+    #[arg(long)]
+    pub td_rate: Option<f32>,
 }
 
 impl OptionArgs {
@@ -142,6 +149,12 @@ impl OptionArgs {
         }
         if let Some(v) = self.vigilance {
             p.vigilance[0] = v;
+        }
+        if let Some(v) = self.reward_vigilance {
+            p.vigilance[2] = v;
+        }
+        if let Some(a) = self.td_rate {
+            p.td.learning_rate = a;
         }
         if let (Some(d), Exploration::EpsilonGreedy { decay, .. }) =
             (self.epsilon_decay, &mut p.exploration)
@@ -188,6 +201,8 @@ mod tests {
         expected.reactive.learn_on_terminal_only = true;
         expected.on_capacity = CapacityPolicy::RefuseToLearn;
         expected.vigilance[0] = 0.75;
+        expected.vigilance[2] = 0.9;
+        expected.td.learning_rate = 0.2;
         expected.exploration = Exploration::EpsilonGreedy {
             start: 0.5,
             decay: 0.002,
@@ -204,6 +219,8 @@ mod tests {
             capacity_policy: Some(CapacityPolicyArg::Refuse),
             vigilance: Some(0.75),
             epsilon_decay: Some(0.002),
+            reward_vigilance: Some(0.9),
+            td_rate: Some(0.2),
         };
         assert_eq!(with(all), expected);
         for (readout, q) in [

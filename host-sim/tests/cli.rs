@@ -456,3 +456,65 @@ fn run_json_keeps_each_run_and_its_evaluation() {
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(doc.get("eval").is_none());
 }
+
+/// What does not run on a task is refused before any work, naming the task.
+#[test]
+fn tasks_refuse_what_they_cannot_run() {
+    let long = ["--trials", "100000"];
+    refused(
+        &[&["run", "--task", "cartpole", "--agent", "r"][..], &long].concat(),
+        &["R-FALCON runs on the minefield only", "cartpole"],
+    );
+    refused(
+        &[&["run", "--task", "frozen-lake-8", "--agent", "ndp"][..], &long].concat(),
+        &["Direct NDP runs on the minefield only", "frozen-lake-8"],
+    );
+    refused(
+        &[&["run", "--task", "mountain-car", "--capacity", "16"][..], &long].concat(),
+        &["capacity 16 is not compiled in for mountain-car", "[64, 512, 8192]"],
+    );
+    refused(
+        &["paper", "--task", "cliff-walking", "--trials", "100000"],
+        &["paper reproduces the minefield", "cliff-walking"],
+    );
+    refused(
+        &["tasks", "--task", "minefield"],
+        &["tasks reports Gymnasium's tasks"],
+    );
+    refused(&["run", "--task", "frozen-lake"], &["frozen-lake-4"]);
+}
+
+/// A discrete task's run document carries the optimum of its transition table, and its blocks
+/// the task's own rewards: FrozenLake returns 1 on the goal only, so the mean return is the
+/// success rate; the bench grows its network on the task's shape.
+#[test]
+fn a_discrete_task_reports_its_optimum() {
+    let out = host_sim(&[
+        "run", "--task", "frozen-lake-4", "--trials", "300", "--runs", "2", "--block", "100",
+        "--eval-trials", "50", "--quiet", "--json", "-",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["config"]["task"], "frozen-lake-4");
+    assert!(doc["config"]["field"].is_null());
+    let optimum = doc["optimal_success"].as_f64().unwrap();
+    assert!((optimum - 0.7442).abs() < 1e-4, "{optimum}");
+    assert_eq!(doc["optimal_return"], doc["optimal_success"]);
+    for b in doc["blocks"].as_array().unwrap() {
+        assert_eq!(b["mean_return"], b["success"]);
+        assert!(b.get("hit_mine").is_none(), "only the minefield has mines");
+        assert!(b["normalized_step"].is_null());
+    }
+    let report = text(&out.stderr);
+    assert!(report.contains("optimum (value iteration)"), "{report}");
+    assert!(report.contains("failure"), "{report}");
+
+    let out = host_sim(&[
+        "bench", "--task", "cliff-walking", "--nodes", "10", "--steps", "500", "--json", "-",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["task"], "cliff-walking");
+    assert!(doc["nodes"].as_u64().unwrap() >= 10);
+    assert!(text(&out.stderr).contains("grown on cliff-walking"));
+}

@@ -1,5 +1,5 @@
 //! The command line: the parser, the dispatch to one thin module per subcommand (`run`, `paper`,
-//! `compare`, `eval`, `inspect`, `bench`, `capacity-sweep`, and with no subcommand the headline
+//! `compare`, `eval`, `inspect`, `bench`, `capacity-sweep`, `tasks`, and with no subcommand the headline
 //! experiment), and what they share: the argument groups and the experiment they describe
 //! ([`args`]), and the progress bar ([`progress`]).
 //!
@@ -24,6 +24,7 @@ pub mod inspect;
 pub mod paper;
 pub mod progress;
 pub mod run;
+pub mod tasks;
 
 use clap::{Parser, Subcommand};
 
@@ -31,7 +32,8 @@ pub use args::{
     CapacityPolicyArg, FieldArgs, OptionArgs, ProtocolArgs, Readout, Reward, experiment,
 };
 
-/// FALCON / TD-FALCON on the minefield navigation task of Tan, Lu & Xiao (2008).
+/// FALCON / TD-FALCON on the minefield navigation task of Tan, Lu & Xiao (2008), and on
+/// Gymnasium's CartPole, MountainCar, CliffWalking and FrozenLake.
 #[derive(Debug, Parser)]
 #[command(version, about, long_about = None)]
 pub struct Cli {
@@ -44,7 +46,7 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run one agent on the minefield and print one row per block.
+    /// Run one agent on a task (the minefield by default) and print one row per block.
     Run(run::RunArgs),
     /// Every agent in both reward settings: a Markdown report and the paper's figures.
     Paper(paper::PaperArgs),
@@ -59,6 +61,9 @@ pub enum Command {
     /// Success, nodes, evictions and drops at capacities 16 to 256 and unconstrained, both
     /// scalars: a Markdown table and JSON.
     CapacitySweep(capacity_sweep::SweepArgs),
+    /// BQ-FALCON and the baselines on Gymnasium's four tasks, each on its protocol: a Markdown
+    /// report against the targets, the run documents and the curves.
+    Tasks(tasks::TasksArgs),
 }
 
 /// Runs the program; returns the process exit status.
@@ -72,6 +77,7 @@ pub fn main() -> i32 {
         Some(Command::Inspect(args)) => inspect::inspect(&args),
         Some(Command::Bench(args)) => bench::bench(&args),
         Some(Command::CapacitySweep(args)) => capacity_sweep::sweep(&args),
+        Some(Command::Tasks(args)) => tasks::tasks(&args),
         None => headline::headline(),
     };
     match result {
