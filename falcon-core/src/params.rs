@@ -248,6 +248,12 @@ pub struct Params {
     pub match_tracking: f32,
     /// The authors' lab code's overwrite on a perfect state match (§4); off.
     pub overwrite_on_perfect_state_match: bool,
+    /// Ours: overwrite a node whose state and action templates match the input perfectly when
+    /// only its reward channel fails (§4). With fast learning a reward template otherwise keeps
+    /// the range of every value it has seen and its first component, the Q readout, never rises
+    /// again; with this option (and a reward vigilance that refuses a changed value, such as 1)
+    /// a node's Q is its latest TD estimate, as a table's entry is. Off: the paper's network.
+    pub overwrite_on_perfect_state_action_match: bool,
     /// Node confidence.
     pub confidence: ConfidenceParams,
     /// What to do when the network is full.
@@ -287,6 +293,7 @@ impl Params {
             prediction_vigilance: [0.0, 0.0, 0.0],
             match_tracking: 0.001,
             overwrite_on_perfect_state_match: false,
+            overwrite_on_perfect_state_action_match: false,
             confidence: ConfidenceParams::SPEC,
             on_capacity: CapacityPolicy::EvictRedundant,
             input_policy: InputPolicy::Reject,

@@ -362,7 +362,9 @@ impl RefNetwork {
                 return RefLearnOutcome::Resonated(j);
             }
             // Mismatch.
-            if self.params.overwrite_on_perfect_state_match && m[0] == 1.0 {
+            let overwrite = self.params.overwrite_on_perfect_state_match
+                || (self.params.overwrite_on_perfect_state_action_match && m[1] == 1.0);
+            if overwrite && m[0] == 1.0 {
                 let clock = self.clock;
                 let node = &mut self.nodes[j];
                 for (k, xk) in x.iter().enumerate() {

@@ -188,6 +188,9 @@ pub struct RefParams {
     /// fails on another channel, instead of continuing the search (§4 item 5, the authors' lab code).
     /// Default `false`.
     pub overwrite_on_perfect_state_match: bool,
+    /// Overwrite a committed node whose state and action templates match perfectly when only
+    /// the reward channel fails (the core's option of the same name). Default `false`.
+    pub overwrite_on_perfect_state_action_match: bool,
     /// Maximum number of committed nodes (default 9999, §2).
     pub capacity: usize,
     /// Capacity rule (default [`RefOnCapacity::EvictRedundant`], the product's; §8).
@@ -248,6 +251,7 @@ impl RefParams {
             prediction_vigilance: [0.0, 0.0, 0.0],
             psi: 0.001,
             overwrite_on_perfect_state_match: false,
+            overwrite_on_perfect_state_action_match: false,
             capacity: 9999,
             on_capacity: RefOnCapacity::EvictRedundant,
             confidence: RefConfidenceParams::default(),

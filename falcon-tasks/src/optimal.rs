@@ -236,6 +236,54 @@ where
     solution
 }
 
+/// The probability that the stationary `policy` (an action per state) ends an episode of
+/// `model` in a goal within `horizon` steps from the start state: backward induction,
+/// `V_{k+1}(s) = Σ p · (1 if the outcome is a terminal goal, 0 if terminal, else V_k(next))`.
+/// It rates a policy found for another objective (a discounted return, say) by the task's
+/// success within its step limit. An action `≥ A` in `policy` counts as action 0.
+///
+/// ```
+/// use falcon_tasks::frozen_lake::FrozenLake4;
+/// use falcon_tasks::optimal::{Objective, policy_success, solve};
+///
+/// let lake = FrozenLake4::new_4x4(0);
+/// // The policy that maximizes the return discounted by 0.9 succeeds less often within 100
+/// // steps than the best policy does (0.744).
+/// let greedy = solve(&lake, Objective::Return { gamma: 0.9 }, None, 1e-12).policy;
+/// let p = policy_success(&lake, &greedy, 100);
+/// assert!((p - 0.730).abs() < 1e-3, "{p}");
+/// ```
+pub fn policy_success<M, const S: usize, const A: usize>(
+    model: &M,
+    policy: &[usize; S],
+    horizon: u32,
+) -> f64
+where
+    M: Model<S, A> + ?Sized,
+{
+    let mut values = [0.0f64; S];
+    for _ in 0..horizon {
+        let before = values;
+        for (s, value) in values.iter_mut().enumerate() {
+            let a = if policy[s] < A { policy[s] } else { 0 };
+            *value = model
+                .transitions(s, a)
+                .as_slice()
+                .iter()
+                .map(|o| {
+                    let after = match (o.terminated, model.is_goal(o.next)) {
+                        (true, true) => 1.0,
+                        (true, false) => 0.0,
+                        (false, _) => before.get(o.next).copied().unwrap_or(0.0),
+                    };
+                    o.probability * after
+                })
+                .sum();
+        }
+    }
+    values.get(model.start()).copied().unwrap_or(0.0)
+}
+
 /// The optimum from the start state of episodes cut after `horizon` steps: each of the two is
 /// the best a policy can do for it (the two policies may differ).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -299,6 +347,45 @@ mod tests {
         fn is_goal(&self, state: usize) -> bool {
             state == 2
         }
+    }
+
+    /// A policy's success within a horizon, by hand on the chain: always right reaches the
+    /// goal at step 2 with 1/2, then every 2 steps with half of what is left; staying never does.
+    #[test]
+    fn policy_success_counts_the_goal_within_the_horizon() {
+        let right = [1, 1, 0];
+        assert_eq!(policy_success(&Chain, &right, 1), 0.0);
+        assert_eq!(policy_success(&Chain, &right, 2), 0.5);
+        assert_eq!(policy_success(&Chain, &right, 3), 0.5);
+        assert_eq!(policy_success(&Chain, &right, 4), 0.75);
+        assert_eq!(policy_success(&Chain, &[0, 0, 0], 50), 0.0);
+        // An action out of range counts as action 0.
+        assert_eq!(policy_success(&Chain, &[7, 7, 7], 50), 0.0);
+    }
+
+    /// FrozenLake's discount: the policies that maximize the return discounted by the preset's
+    /// 0.9 succeed less often within the step limits than the best (0.7442, 0.9132); 0.99 on
+    /// 4 x 4 and 0.995 on 8 x 8 come within 0.05 of it (the `tasks` protocols use them).
+    #[test]
+    fn the_discount_decides_how_close_a_frozen_lake_policy_comes() {
+        use crate::frozen_lake::{FrozenLake4, FrozenLake8};
+        let four = FrozenLake4::new_4x4(0);
+        let eight = FrozenLake8::new_8x8(0);
+        let of4 = |gamma| {
+            let policy = solve(&four, Objective::Return { gamma }, None, 1e-12).policy;
+            policy_success(&four, &policy, 100)
+        };
+        let of8 = |gamma| {
+            let policy = solve(&eight, Objective::Return { gamma }, None, 1e-12).policy;
+            policy_success(&eight, &policy, 200)
+        };
+        let (g9, g99) = (of4(0.9), of4(0.99));
+        assert!((g9 - 0.730).abs() < 1e-3 && (g99 - 0.740).abs() < 1e-3, "{g9} {g99}");
+        let (g9, g995) = (of8(0.9), of8(0.995));
+        assert!((g9 - 0.739).abs() < 1e-3 && (g995 - 0.894).abs() < 1e-3, "{g9} {g995}");
+        // The success-maximizing policy of the horizon is the optimum itself.
+        let best = solve(&four, Objective::Success, Some(100), 0.0);
+        assert!((best.values[0] - four.optimum().success).abs() < 1e-12);
     }
 
     #[test]

@@ -111,7 +111,10 @@ fn params(u: &mut Unstructured<'_>, wild: bool) -> Result<Params> {
                     InputPolicy::Clamp
                 }
             }
-            27 => p.overwrite_on_perfect_state_match = field & 0x40 != 0,
+            27 => {
+                p.overwrite_on_perfect_state_match = field & 0x40 != 0;
+                p.overwrite_on_perfect_state_action_match = field & 0x20 != 0;
+            }
             28 => p.reactive.learn_on_terminal_only = field & 0x40 != 0,
             29 => p.reactive.random_ties = field & 0x40 != 0,
             30 | 31 => {

@@ -198,11 +198,11 @@ macro_rules! capacity_menu {
 capacity_menu! {
     Minefield: (Minefield::STATE_DIM, Minefield::ACTIONS)
         [16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192];
-    Cartpole: (CartPole::STATE_DIM, CartPole::ACTIONS) [64, 512, 8192];
-    MountainCar: (MountainCar::STATE_DIM, MountainCar::ACTIONS) [64, 512, 8192];
-    CliffWalking: (CliffWalking::STATE_DIM, CliffWalking::ACTIONS) [64, 512, 8192];
-    FrozenLake4: (FrozenLake4::STATE_DIM, FrozenLake4::ACTIONS) [64, 512, 8192];
-    FrozenLake8: (FrozenLake8::STATE_DIM, FrozenLake8::ACTIONS) [64, 512, 8192];
+    Cartpole: (CartPole::STATE_DIM, CartPole::ACTIONS) [64, 8192];
+    MountainCar: (MountainCar::STATE_DIM, MountainCar::ACTIONS) [64, 8192];
+    CliffWalking: (CliffWalking::STATE_DIM, CliffWalking::ACTIONS) [64, 8192];
+    FrozenLake4: (FrozenLake4::STATE_DIM, FrozenLake4::ACTIONS) [64, 8192];
+    FrozenLake8: (FrozenLake8::STATE_DIM, FrozenLake8::ACTIONS) [64, 8192];
 }
 
 #[cfg(test)]

@@ -1,8 +1,9 @@
 //! The work of `tasks`: BQ-FALCON and the baselines on Gymnasium's four tasks, each with its own
 //! protocol and target, and the Markdown report of the results.
 //!
-//! For every task of [`GYM_TASKS`] the command runs the [`Variant`]s (BQ-FALCON, at capacity 64,
-//! with `I16F16` arithmetic, tabular Q-learning and BP-Q) on the task's [`Protocol`]: online
+//! For every task of [`GYM_TASKS`] the command runs the [`Variant`]s (the task's TD-FALCON
+//! unconstrained, at capacity 64 and with `I16F16` arithmetic, tabular Q-learning and BP-Q) on
+//! the task's [`Protocol`]: online
 //! ε-greedy episodes, then greedy evaluation episodes at the end of each run, with the agent
 //! settings the protocol names. [`Target`] is the claim each task is measured against (the
 //! issue's, with Gymnasium's thresholds); [`assess`] decides it from the runs. The settings and
@@ -54,14 +55,35 @@ pub struct Protocol {
     pub block: u32,
     /// Greedy evaluation episodes at the end of each run.
     pub eval_episodes: u32,
-    /// The agent settings (the same for every variant; each uses what applies to it).
-    pub options: OptionArgs,
+    /// The TD-FALCON of the task (its rule).
+    pub falcon: AgentKind,
+    /// The settings every agent takes: the discount (the objective) and the ε decay (the
+    /// exploration schedule).
+    pub shared: OptionArgs,
+    /// The FALCON agents' settings: the shared ones and the network's own.
+    pub falcon_options: OptionArgs,
     /// The claim.
     pub target: Target,
 }
 
 impl Protocol {
     /// The protocol of `task` (one of [`GYM_TASKS`]; the minefield's is the paper's, `None`).
+    ///
+    /// The settings, and the studies behind them (`docs/tasks.md`):
+    ///
+    /// - **The discrete tasks** take Q-FALCON with the overwrite on a perfect state and action
+    ///   match and reward vigilance 1 (`Params::overwrite_on_perfect_state_action_match`): with
+    ///   the paper's fast learning a node's Q is the minimum of every value it was taught and
+    ///   never rises, which on slippery FrozenLake leaves every value near 0 (greedy success
+    ///   0.0 at the defaults); with the overwrite a node's Q is its latest TD estimate. TD rate
+    ///   0.1 on FrozenLake (its returns are noisy), 1 on the deterministic cliff.
+    /// - **FrozenLake's discount** is 0.99 (4 x 4) and 0.995 (8 x 8): value iteration shows that
+    ///   the greedy-optimal policy of the preset's 0.9 succeeds only 0.730 and 0.739 of the time
+    ///   within the step limits, so no learner could meet the target with it; 0.99 and 0.995 give
+    ///   policies of 0.740 and 0.894.
+    /// - **CartPole and MountainCar** take state vigilance 0.9 (the preset's 0.2 makes 6 nodes of
+    ///   CartPole's whole state space) and ε decay 0.002 (ε reaches its floor in 250 episodes);
+    ///   MountainCar discount 0.99.
     pub fn of(task: TaskKind) -> Option<Self> {
         let (episodes, block, eval_episodes, target) = match task {
             TaskKind::Minefield => return None,
@@ -79,14 +101,53 @@ impl Protocol {
             ),
             TaskKind::MountainCar => (3_000, 100, 100, Target::FinalReturn(-130.0)),
         };
+        let (falcon, shared, own) = settings(task);
+        let falcon_options = OptionArgs {
+            discount: shared.discount,
+            epsilon_decay: shared.epsilon_decay,
+            ..own
+        };
         Some(Self {
             task,
             episodes,
             block,
             eval_episodes,
-            options: settings(task),
+            falcon,
+            shared,
+            falcon_options,
             target,
         })
+    }
+
+    /// The options of `variant` on this protocol.
+    pub fn options(&self, variant: Variant) -> &OptionArgs {
+        match variant {
+            Variant::Falcon | Variant::Capacity64 | Variant::Fixed => &self.falcon_options,
+            Variant::Tabular | Variant::Bpq => &self.shared,
+        }
+    }
+
+    /// The agent of `variant` on this protocol, its number type and its capacity.
+    pub fn agent(&self, variant: Variant) -> (AgentKind, ScalarKind, usize) {
+        match variant {
+            Variant::Falcon => (self.falcon, ScalarKind::F32, DEFAULT_CAPACITY),
+            Variant::Capacity64 => (self.falcon, ScalarKind::F32, 64),
+            Variant::Fixed => (self.falcon, ScalarKind::Fixed, DEFAULT_CAPACITY),
+            Variant::Tabular => (AgentKind::Tabular, ScalarKind::F32, DEFAULT_CAPACITY),
+            Variant::Bpq => (AgentKind::Bpq, ScalarKind::F32, DEFAULT_CAPACITY),
+        }
+    }
+
+    /// The name of `variant` in the report.
+    pub fn name(&self, variant: Variant) -> String {
+        let falcon = self.falcon.paper_name();
+        match variant {
+            Variant::Falcon => falcon.to_string(),
+            Variant::Capacity64 => format!("{falcon}, capacity 64"),
+            Variant::Fixed => format!("{falcon}, I16F16"),
+            Variant::Tabular => "Tabular Q".to_string(),
+            Variant::Bpq => "BP-Q".to_string(),
+        }
     }
 
     /// The target as a sentence.
@@ -112,28 +173,93 @@ impl Protocol {
             ),
         }
     }
+
+    /// The settings as the command line spells them: every agent's, then FALCON's own.
+    pub fn settings_text(&self) -> (String, String) {
+        (
+            flags(&self.shared),
+            flags(&OptionArgs {
+                discount: None,
+                epsilon_decay: None,
+                ..self.falcon_options.clone()
+            }),
+        )
+    }
 }
 
-/// The agent settings of each task's protocol (`docs/tasks.md` has the studies behind them).
-fn settings(task: TaskKind) -> OptionArgs {
+/// The options that are set, as command-line flags (`-` for none).
+fn flags(o: &OptionArgs) -> String {
+    let mut out = Vec::new();
+    let mut value = |name: &str, v: Option<f32>| {
+        if let Some(v) = v {
+            out.push(format!("--{name} {v}"));
+        }
+    };
+    value("discount", o.discount);
+    value("epsilon-decay", o.epsilon_decay);
+    value("vigilance", o.vigilance);
+    value("reward-vigilance", o.reward_vigilance);
+    value("td-rate", o.td_rate);
+    if o.overwrite_state_action {
+        out.push("--overwrite-state-action".to_string());
+    }
+    if out.is_empty() {
+        "-".to_string()
+    } else {
+        out.join(" ")
+    }
+}
+
+/// The TD-FALCON of each task, the settings every agent takes and FALCON's own (the reasons are
+/// in [`Protocol::of`]).
+fn settings(task: TaskKind) -> (AgentKind, OptionArgs, OptionArgs) {
+    let tracking = |td_rate: f32| OptionArgs {
+        overwrite_state_action: true,
+        reward_vigilance: Some(1.0),
+        td_rate: Some(td_rate),
+        ..OptionArgs::default()
+    };
+    let discount = |d: f32| OptionArgs {
+        discount: Some(d),
+        ..OptionArgs::default()
+    };
+    let fine = OptionArgs {
+        vigilance: Some(0.9),
+        ..OptionArgs::default()
+    };
     match task {
-        TaskKind::Minefield
-        | TaskKind::CliffWalking
-        | TaskKind::FrozenLake4
-        | TaskKind::FrozenLake8
-        | TaskKind::Cartpole
-        | TaskKind::MountainCar => OptionArgs::default(),
+        TaskKind::Minefield => (AgentKind::Bq, OptionArgs::default(), OptionArgs::default()),
+        TaskKind::CliffWalking => (AgentKind::Q, OptionArgs::default(), tracking(1.0)),
+        TaskKind::FrozenLake4 => (AgentKind::Q, discount(0.99), tracking(0.1)),
+        TaskKind::FrozenLake8 => (AgentKind::Q, discount(0.995), tracking(0.1)),
+        TaskKind::Cartpole => (
+            AgentKind::Bq,
+            OptionArgs {
+                epsilon_decay: Some(0.002),
+                ..OptionArgs::default()
+            },
+            fine,
+        ),
+        TaskKind::MountainCar => (
+            AgentKind::Bq,
+            OptionArgs {
+                epsilon_decay: Some(0.002),
+                discount: Some(0.99),
+                ..OptionArgs::default()
+            },
+            fine,
+        ),
     }
 }
 
 /// One agent of the report.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variant {
-    /// BQ-FALCON, `f32`, unconstrained ([`DEFAULT_CAPACITY`]).
+    /// The task's TD-FALCON, `f32`, unconstrained ([`DEFAULT_CAPACITY`]).
     Falcon,
-    /// BQ-FALCON at capacity 64.
+    /// The same at capacity 64.
     Capacity64,
-    /// BQ-FALCON with `I16F16` arithmetic.
+    /// The same with `I16F16` arithmetic.
     Fixed,
     /// Tabular Q-learning (`crate::baselines::tabular`).
     Tabular,
@@ -151,34 +277,12 @@ impl Variant {
         Self::Bpq,
     ];
 
-    /// The agent, its number type and its capacity.
-    pub fn agent(self) -> (AgentKind, ScalarKind, usize) {
-        match self {
-            Self::Falcon => (AgentKind::Bq, ScalarKind::F32, DEFAULT_CAPACITY),
-            Self::Capacity64 => (AgentKind::Bq, ScalarKind::F32, 64),
-            Self::Fixed => (AgentKind::Bq, ScalarKind::Fixed, DEFAULT_CAPACITY),
-            Self::Tabular => (AgentKind::Tabular, ScalarKind::F32, DEFAULT_CAPACITY),
-            Self::Bpq => (AgentKind::Bpq, ScalarKind::F32, DEFAULT_CAPACITY),
-        }
-    }
-
-    /// The name in the report.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Falcon => "BQ-FALCON",
-            Self::Capacity64 => "BQ-FALCON, capacity 64",
-            Self::Fixed => "BQ-FALCON, I16F16",
-            Self::Tabular => "Tabular Q",
-            Self::Bpq => "BP-Q",
-        }
-    }
-
     /// A short file-name stem.
     pub fn stem(self) -> &'static str {
         match self {
-            Self::Falcon => "bq",
-            Self::Capacity64 => "bq-cap64",
-            Self::Fixed => "bq-fixed",
+            Self::Falcon => "falcon",
+            Self::Capacity64 => "falcon-cap64",
+            Self::Fixed => "falcon-fixed",
             Self::Tabular => "tabular",
             Self::Bpq => "bpq",
         }
@@ -290,6 +394,12 @@ pub fn section(protocol: &Protocol, entries: &[Entry]) -> String {
     let optimum = task.optimum();
     let mut s = String::new();
     let _ = writeln!(s, "## {}\n", task.name());
+    let (shared, own) = protocol.settings_text();
+    let _ = writeln!(
+        s,
+        "Settings: every agent `{shared}`; {} also `{own}`.\n",
+        protocol.falcon.paper_name()
+    );
     let _ = writeln!(
         s,
         "{} episodes per run, blocks of {}, then {} greedy episodes per run. Target: {}.{}\n",
@@ -319,7 +429,7 @@ pub fn section(protocol: &Protocol, entries: &[Entry]) -> String {
         let _ = writeln!(
             s,
             "| {} | {:.0} [{:.0}-{:.0}] | {:.3} | {:.1} | {} | {} | {:.2} | {}: {} |",
-            e.variant.name(),
+            protocol.name(e.variant),
             last.nodes,
             last.nodes_spread.min,
             last.nodes_spread.max,
@@ -433,5 +543,29 @@ mod tests {
         assert!(Protocol::of(TaskKind::Minefield).is_none());
         let lake = Protocol::of(TaskKind::FrozenLake8).unwrap();
         assert_eq!((lake.episodes, lake.eval_episodes), (20_000, 1_000));
+        // Q-FALCON with the value-tracking overwrite; the discount for every agent.
+        assert_eq!(lake.agent(Variant::Capacity64), (AgentKind::Q, ScalarKind::F32, 64));
+        assert_eq!(lake.agent(Variant::Fixed).1, ScalarKind::Fixed);
+        assert_eq!(lake.agent(Variant::Bpq).0, AgentKind::Bpq);
+        assert_eq!(lake.name(Variant::Capacity64), "Q-FALCON, capacity 64");
+        assert_eq!(lake.name(Variant::Tabular), "Tabular Q");
+        assert!(lake.options(Variant::Falcon).overwrite_state_action);
+        assert!(!lake.options(Variant::Tabular).overwrite_state_action);
+        assert_eq!(lake.options(Variant::Tabular).discount, Some(0.995));
+        assert_eq!(lake.options(Variant::Falcon).discount, Some(0.995));
+        assert_eq!(
+            lake.settings_text(),
+            (
+                "--discount 0.995".to_string(),
+                "--reward-vigilance 1 --td-rate 0.1 --overwrite-state-action".to_string()
+            )
+        );
+        let cart = Protocol::of(TaskKind::Cartpole).unwrap();
+        assert_eq!(
+            cart.settings_text(),
+            ("--epsilon-decay 0.002".to_string(), "--vigilance 0.9".to_string())
+        );
+        assert_eq!(cart.options(Variant::Bpq).vigilance, None);
+        assert_eq!(flags(&OptionArgs::default()), "-");
     }
 }

@@ -100,6 +100,10 @@ pub struct OptionArgs {
     /// Overwrite a node on a perfect state match that fails another channel (the reference code).
     #[arg(long)]
     pub overwrite: bool,
+    /// Overwrite a node on a perfect state and action match that fails only the reward channel
+    /// (ours): with `--reward-vigilance 1` a node's Q is its latest TD estimate.
+    #[arg(long)]
+    pub overwrite_state_action: bool,
     /// R-FALCON learns only on terminal steps (the paper's reading of the delayed setting).
     #[arg(long)]
     pub terminal_only: bool,
@@ -143,6 +147,7 @@ impl OptionArgs {
             p.td.sarsa = SarsaMode::Independent;
         }
         p.overwrite_on_perfect_state_match |= self.overwrite;
+        p.overwrite_on_perfect_state_action_match |= self.overwrite_state_action;
         p.reactive.learn_on_terminal_only |= self.terminal_only;
         if let Some(c) = self.capacity_policy {
             p.on_capacity = c.policy();
@@ -198,6 +203,7 @@ mod tests {
         expected.td.success_value = 0.0;
         expected.td.sarsa = SarsaMode::Independent;
         expected.overwrite_on_perfect_state_match = true;
+        expected.overwrite_on_perfect_state_action_match = true;
         expected.reactive.learn_on_terminal_only = true;
         expected.on_capacity = CapacityPolicy::RefuseToLearn;
         expected.vigilance[0] = 0.75;
@@ -215,6 +221,7 @@ mod tests {
             success_value: Some(0.0),
             independent_sarsa: true,
             overwrite: true,
+            overwrite_state_action: true,
             terminal_only: true,
             capacity_policy: Some(CapacityPolicyArg::Refuse),
             vigilance: Some(0.75),

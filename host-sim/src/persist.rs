@@ -326,9 +326,13 @@ fn describe_params(p: &Params, kind: SnapshotKind) -> String {
     );
     let _ = writeln!(
         out,
-        "  match tracking {}, overwrite on perfect state match {}, when full {:?}, inputs \
+        "  match tracking {}, overwrite on perfect state match {} (and action {}), when full {:?}, inputs \
          outside [0, 1] {:?}",
-        p.match_tracking, p.overwrite_on_perfect_state_match, p.on_capacity, p.input_policy
+        p.match_tracking,
+        p.overwrite_on_perfect_state_match,
+        p.overwrite_on_perfect_state_action_match,
+        p.on_capacity,
+        p.input_policy
     );
     let _ = writeln!(
         out,

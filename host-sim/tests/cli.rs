@@ -471,7 +471,7 @@ fn tasks_refuse_what_they_cannot_run() {
     );
     refused(
         &[&["run", "--task", "mountain-car", "--capacity", "16"][..], &long].concat(),
-        &["capacity 16 is not compiled in for mountain-car", "[64, 512, 8192]"],
+        &["capacity 16 is not compiled in for mountain-car", "[64, 8192]"],
     );
     refused(
         &["paper", "--task", "cliff-walking", "--trials", "100000"],

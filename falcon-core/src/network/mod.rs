@@ -71,7 +71,7 @@ pub struct Stats {
     pub drops: u32,
     /// Nodes removed by [`Falcon::prune`].
     pub pruned: u32,
-    /// Perfect-state-match overwrites (§4).
+    /// Perfect-state(-and-action)-match overwrites (§4).
     pub overwrites: u32,
 }
 
@@ -88,6 +88,7 @@ pub(crate) struct NetParams<S> {
     pub(crate) predict_with_vigilance: bool,
     pub(crate) match_tracking: S,
     pub(crate) overwrite: bool,
+    pub(crate) overwrite_state_action: bool,
     pub(crate) on_capacity: CapacityPolicy,
     pub(crate) initial_confidence: S,
     pub(crate) reinforce: S,
@@ -118,6 +119,7 @@ impl<S: Scalar> NetParams<S> {
             predict_with_vigilance: p.prediction_vigilance.iter().any(|&v| v > 0.0),
             match_tracking: s(p.match_tracking),
             overwrite: p.overwrite_on_perfect_state_match,
+            overwrite_state_action: p.overwrite_on_perfect_state_action_match,
             on_capacity: p.on_capacity,
             initial_confidence: s(c.initial),
             reinforce: s(c.reinforce),
@@ -364,6 +366,7 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         p.prediction_vigilance = n.prediction_vigilance.map(f);
         p.match_tracking = f(n.match_tracking);
         p.overwrite_on_perfect_state_match = n.overwrite;
+        p.overwrite_on_perfect_state_action_match = n.overwrite_state_action;
         p.on_capacity = n.on_capacity;
         p.confidence = crate::params::ConfidenceParams {
             initial: f(n.initial_confidence),

@@ -129,8 +129,13 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
                 self.learn_template(j, pattern);
                 return LearnOutcome::Resonated { index: j };
             }
-            // A perfect state match: |x1 ∧ w1| = |x1|.
-            if self.params.overwrite && o[0] >= input_norms[0] {
+            // A perfect state match, |x1 ∧ w1| = |x1| (and with the second option a perfect
+            // action match too: then only the reward channel failed).
+            let perfect_state = o[0] >= input_norms[0];
+            if perfect_state
+                && (self.params.overwrite
+                    || (self.params.overwrite_state_action && o[1] >= input_norms[1]))
+            {
                 return self.overwrite(j, pattern);
             }
             // Not every channel passed: if the state channel did, the failure came from the

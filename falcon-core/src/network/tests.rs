@@ -161,6 +161,48 @@ fn perfect_state_overwrite_option() {
     assert_eq!(net.categories()[0].confidence(), before);
 }
 
+/// The overwrite on a perfect state and action match: the node of the same state and action
+/// takes a value that fails the reward vigilance, instead of a new node; another action's node
+/// or a state outside the template's box still goes on to commit.
+#[test]
+fn perfect_state_and_action_overwrite_option() {
+    let mut p = Params::delayed_reward();
+    p.vigilance[2] = 1.0;
+    let s = [0.3, 0.7, 0.6, 0.4];
+    let run = |option: bool| {
+        let mut p = p;
+        p.overwrite_on_perfect_state_action_match = option;
+        let mut net = Falcon::<f32, 4, 5, 8>::new(&p.check().unwrap());
+        let gamma = net.contribution();
+        net.learn(&pattern::<4, 5>(&s, 0, 0.2), &gamma);
+        // The same state and action with a higher value: the reward channel fails (ρ̄₃ = 1).
+        let same = net.learn(&pattern::<4, 5>(&s, 0, 0.6), &gamma);
+        (net, same)
+    };
+    let (net, same) = run(false);
+    assert_eq!(same, LearnOutcome::Committed { index: 1 });
+    assert_eq!(net.stats().overwrites, 0);
+    let (mut net, same) = run(true);
+    assert_eq!(same, LearnOutcome::Overwritten { index: 0 });
+    assert_eq!(net.len(), 1);
+    let w = net.categories()[0].reward_template();
+    assert!((w[0] - 0.6).abs() < 1e-6 && (w[1] - 0.4).abs() < 1e-6, "{w:?}");
+    assert_eq!(net.stats().overwrites, 1);
+    // Another action at the same state fails the action channel: no overwrite, a new node.
+    let gamma = net.contribution();
+    let other = net.learn(&pattern::<4, 5>(&s, 1, 0.6), &gamma);
+    assert_eq!(other, LearnOutcome::Committed { index: 1 });
+    assert_eq!(net.stats().overwrites, 1);
+    // The first option alone overwrites on the state match whatever the action.
+    let mut p = p;
+    p.overwrite_on_perfect_state_match = true;
+    let mut net = Falcon::<f32, 4, 5, 8>::new(&p.check().unwrap());
+    let gamma = net.contribution();
+    net.learn(&pattern::<4, 5>(&s, 0, 0.2), &gamma);
+    let out = net.learn(&pattern::<4, 5>(&s, 1, 0.2), &gamma);
+    assert_eq!(out, LearnOutcome::Overwritten { index: 0 });
+}
+
 fn distinct_patterns() -> impl Iterator<Item = Pattern<f32, 2, 1>> {
     (0..10).map(|i| pattern::<2, 1>(&[i as f32 / 10.0, 1.0 - i as f32 / 10.0], 0, 0.5))
 }

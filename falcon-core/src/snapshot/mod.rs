@@ -59,7 +59,9 @@
 //!
 //! The parameters (field 9), in order: `choice`, `learning_rate`, `contribution`, `vigilance`,
 //! `prediction_vigilance` (5 × `[f32; 3]`); `match_tracking` `f32`;
-//! `overwrite_on_perfect_state_match` `bool`; the confidence `initial`, `reinforce`,
+//! the overwrite options (enum: 0 neither, 1 `overwrite_on_perfect_state_match`, 2
+//! `overwrite_on_perfect_state_action_match`, 3 both; 0 and 1 are the `bool` of format 1's
+//! first snapshots, which had only the first); the confidence `initial`, `reinforce`,
 //! `penalize`, `decay`, `prune_threshold` (5 × `f32`); `on_capacity` (enum: 0
 //! `EvictLowestConfidence`, 1 `RefuseToLearn`, 2 `EvictRedundant`); `input_policy` (0
 //! `Reject`, 1 `Clamp`); the TD `rule` (0 `QLearning`, 1 `BoundedQLearning`, 2 `Sarsa`, 3

@@ -39,6 +39,16 @@ pub(crate) struct TdTail {
     pub(super) next_action: Option<u8>,
 }
 
+/// The two overwrite options in the byte that was once the `bool` of the first: 0 and 1 are
+/// that `bool`'s encodings, so older snapshots read unchanged.
+#[derive(Serialize, Deserialize)]
+pub(super) enum OverwriteWire {
+    Never,
+    PerfectState,
+    PerfectStateAndAction,
+    Both,
+}
+
 #[derive(Serialize, Deserialize)]
 pub(super) enum CapacityWire {
     EvictLowestConfidence,
@@ -88,7 +98,7 @@ pub(super) struct ParamsWire {
     pub(super) vigilance: [f32; 3],
     pub(super) prediction_vigilance: [f32; 3],
     pub(super) match_tracking: f32,
-    pub(super) overwrite_on_perfect_state_match: bool,
+    pub(super) overwrite: OverwriteWire,
     pub(super) confidence: [f32; 5],
     pub(super) on_capacity: CapacityWire,
     pub(super) input_policy: InputPolicyWire,
@@ -117,6 +127,7 @@ impl From<&Params> for ParamsWire {
             prediction_vigilance,
             match_tracking,
             overwrite_on_perfect_state_match,
+            overwrite_on_perfect_state_action_match,
             confidence,
             on_capacity,
             input_policy,
@@ -154,7 +165,15 @@ impl From<&Params> for ParamsWire {
             vigilance,
             prediction_vigilance,
             match_tracking,
-            overwrite_on_perfect_state_match,
+            overwrite: match (
+                overwrite_on_perfect_state_match,
+                overwrite_on_perfect_state_action_match,
+            ) {
+                (false, false) => OverwriteWire::Never,
+                (true, false) => OverwriteWire::PerfectState,
+                (false, true) => OverwriteWire::PerfectStateAndAction,
+                (true, true) => OverwriteWire::Both,
+            },
             confidence: [initial, reinforce, penalize, decay, prune_threshold],
             on_capacity: match on_capacity {
                 CapacityPolicy::EvictLowestConfidence => CapacityWire::EvictLowestConfidence,
@@ -210,7 +229,14 @@ impl From<ParamsWire> for Params {
             vigilance: w.vigilance,
             prediction_vigilance: w.prediction_vigilance,
             match_tracking: w.match_tracking,
-            overwrite_on_perfect_state_match: w.overwrite_on_perfect_state_match,
+            overwrite_on_perfect_state_match: matches!(
+                w.overwrite,
+                OverwriteWire::PerfectState | OverwriteWire::Both
+            ),
+            overwrite_on_perfect_state_action_match: matches!(
+                w.overwrite,
+                OverwriteWire::PerfectStateAndAction | OverwriteWire::Both
+            ),
             confidence: ConfidenceParams {
                 initial,
                 reinforce,

@@ -439,7 +439,11 @@ impl Replay<'_> {
                 self.explore(excluded.clone(), rho, flips, best);
                 continue;
             }
-            if p.overwrite_on_perfect_state_match {
+            // The second option also needs a perfect action match (one-hot actions match
+            // exactly or not at all, so no tolerance there).
+            if p.overwrite_on_perfect_state_match
+                || (p.overwrite_on_perfect_state_action_match && m[1] == 1.0)
+            {
                 let near_one = m[0] != 1.0 && 1.0 - m[0] < self.tol.matching[0];
                 if m[0] == 1.0 || near_one {
                     let mut f = flips.clone();

@@ -70,6 +70,7 @@ pub fn reference_params(params: &Params, capacity: usize) -> Result<RefParams, U
         prediction_vigilance: w3(params.prediction_vigilance),
         psi: f64::from(params.match_tracking),
         overwrite_on_perfect_state_match: params.overwrite_on_perfect_state_match,
+        overwrite_on_perfect_state_action_match: params.overwrite_on_perfect_state_action_match,
         capacity,
         on_capacity: match params.on_capacity {
             CapacityPolicy::EvictLowestConfidence => RefOnCapacity::EvictLowestConfidence,

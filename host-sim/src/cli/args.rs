@@ -41,7 +41,7 @@ pub struct ProtocolArgs {
     #[arg(long, value_enum, default_value_t = ScalarKind::F32)]
     pub scalar: ScalarKind,
     /// Maximum committed nodes: on the minefield one of 16, 32, 64, 128, 256, 512, 1024, 2048,
-    /// 4096, 8192; on the other tasks one of 64, 512, 8192.
+    /// 4096, 8192; on the other tasks 64 or 8192.
     #[arg(long, default_value_t = DEFAULT_CAPACITY)]
     pub capacity: usize,
     /// The field (the minefield only).

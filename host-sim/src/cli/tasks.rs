@@ -61,7 +61,7 @@ pub fn tasks(args: &TasksArgs) -> Result<(), Error> {
         let task = protocol.task;
         let mut entries = Vec::new();
         for variant in Variant::ALL {
-            let (agent, scalar, capacity) = variant.agent();
+            let (agent, scalar, capacity) = protocol.agent(variant);
             let args_of = ProtocolArgs {
                 task,
                 trials: protocol.episodes,
@@ -74,8 +74,8 @@ pub fn tasks(args: &TasksArgs) -> Result<(), Error> {
                 field: FieldArgs::default(),
                 quiet: args.quiet,
             };
-            let exp = experiment(agent, Reward::Delayed, &args_of, &protocol.options)?;
-            let label = format!("{} {}", task.name(), variant.name());
+            let exp = experiment(agent, Reward::Delayed, &args_of, protocol.options(variant))?;
+            let label = format!("{} {}", task.name(), protocol.name(variant));
             let (results, timing, _) = run_with_progress(&exp, args.quiet, &label, false);
             eprintln!("{label}: done in {:.1} s", timing.seconds);
             let config = report::config_json(&exp, Reward::Delayed);
@@ -93,7 +93,7 @@ pub fn tasks(args: &TasksArgs) -> Result<(), Error> {
         markdown.push_str(&section(protocol, &entries));
         let summaries: Vec<_> = entries
             .iter()
-            .map(|e| (e.variant.name().to_string(), crate::experiment::summarize(&e.results)))
+            .map(|e| (protocol.name(e.variant), crate::experiment::summarize(&e.results)))
             .collect();
         let series: Vec<_> = summaries
             .iter()

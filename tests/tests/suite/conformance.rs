@@ -92,6 +92,10 @@ fn assert_mirrors(core: &Params, reference: &RefParams) {
         m.overwrite_on_perfect_state_match,
         reference.overwrite_on_perfect_state_match
     );
+    assert_eq!(
+        m.overwrite_on_perfect_state_action_match,
+        reference.overwrite_on_perfect_state_action_match
+    );
     assert_eq!(m.on_capacity, reference.on_capacity);
     assert_eq!(m.td_rule, reference.td_rule);
     assert_eq!(m.readout, reference.readout);
@@ -436,6 +440,27 @@ fn minefield_episodes_agree_under_eviction() {
         assert_conforms(&c, &format!("{kind:?} at capacity 16"));
         assert_eq!(c.core_nodes, 16);
     }
+}
+
+/// With the overwrite on a perfect state and action match and a reward vigilance of 1 (a node's
+/// Q follows its latest TD estimate, `docs/tasks.md`), both implementations overwrite the same
+/// nodes at the same steps: whole minefield episodes agree, every divergence a documented
+/// near-tie. The nodes that overwriting keeps at the same states tie more often than the
+/// default network's (BQ, seed 12, 150 trials: 8 of 2700 actions, all near-ties), so the
+/// actions agree at 0.99 here, not 0.999.
+#[test]
+fn minefield_episodes_agree_with_the_state_and_action_overwrite() {
+    let mut s = spec(Some(TdRule::BoundedQLearning), Reward::Delayed, 80, 12);
+    s.params.vigilance[2] = 1.0;
+    s.params.overwrite_on_perfect_state_action_match = true;
+    let c = minefield::run::<256>(&s).unwrap();
+    let r = &c.record;
+    assert_eq!(r.unexplained, 0, "{:#?}", r.first_unexplained);
+    assert_eq!(r.node_count_diff_max, 0);
+    assert_eq!(c.core_nodes, c.reference_nodes);
+    assert!(c.action_agreement >= 0.99, "{}", c.action_agreement);
+    assert!(r.max_q_diff <= Q_TOL && r.max_weight_diff <= Q_TOL, "{r:?}");
+    assert_eq!(r.weight_mismatches, 0);
 }
 
 /// Near-ties of the minefield are documented, and re-synchronizing after them is what keeps the

@@ -224,6 +224,30 @@ fn format_v1_byte_by_byte() {
     assert_eq!((loaded.clock(), loaded.stats()), (net.clock(), net.stats()));
 }
 
+/// The byte of the overwrite options: 0 and 1 are the `bool` the first snapshots of the
+/// format wrote for the first option alone, 2 and 3 add the second; each combination survives a
+/// round trip, and a byte above 3 is refused.
+#[test]
+fn overwrite_options_share_one_byte() {
+    // The byte sits after the 15 choice-to-prediction-vigilance floats and match tracking.
+    let at = 16 * 4;
+    for (byte, state, state_action) in [(0, false, false), (1, true, false), (2, false, true), (3, true, true)] {
+        let mut p = Params::delayed_reward();
+        p.overwrite_on_perfect_state_match = state;
+        p.overwrite_on_perfect_state_action_match = state_action;
+        let mut buf = [0u8; 256];
+        let bytes = postcard::to_slice(&ParamsWire::from(&p), &mut buf).unwrap();
+        assert_eq!(bytes[at], byte, "{state} {state_action}");
+        let back: ParamsWire = postcard::from_bytes(bytes).unwrap();
+        assert_eq!(Params::from(back), p);
+        if byte == 3 {
+            let mut bad = bytes.to_vec();
+            bad[at] = 4;
+            assert!(postcard::from_bytes::<ParamsWire>(&bad).is_err());
+        }
+    }
+}
+
 fn golden_params() -> Params {
     let mut p = Params::delayed_reward();
     // The golden files were written when the original lowest-confidence eviction was the default.
