@@ -21,7 +21,8 @@ fn bench_scalar<S: Scalar>(c: &mut Criterion, name: &str) {
     let mut group = c.benchmark_group(format!("step-{name}"));
     for nodes in SIZES {
         let field = Minefield::new(FieldConfig::default(), 1).expect("the paper's field");
-        let (agent, world) = grow::<S, Minefield, 18, 5>(nodes, World::new(field, 1));
+        let vigilance = falcon_core::Params::delayed_reward().vigilance[0];
+        let (agent, world) = grow::<S, Minefield, 18, 5>(nodes, vigilance, World::new(field, 1));
         group.bench_function(format!("predict/{nodes}"), |b| {
             b.iter(|| black_box(agent.q_values(black_box(world.state()), world.valid())))
         });

@@ -203,15 +203,17 @@ fn reference_step<E: Task>(agent: &mut RefTdAgent, world: &mut World<E>) {
     world.advance(&moved);
 }
 
-/// Grows a BQ-FALCON network to `nodes` committed nodes by learning the task of `world`, or
-/// as far as [`GROW_STEPS`] steps take it.
+/// Grows a BQ-FALCON network (the delayed-reward preset with state vigilance `vigilance`) to
+/// `nodes` committed nodes by learning the task of `world`, or as far as [`GROW_STEPS`] steps
+/// take it.
 pub fn grow<S: Scalar, E: Task, const D: usize, const A: usize>(
     nodes: usize,
+    vigilance: f32,
     mut world: World<E>,
 ) -> (Box<Core<S, D, A>>, World<E>) {
-    let config = Params::delayed_reward()
+    let config = params(vigilance)
         .check()
-        .expect("the preset is valid");
+        .expect("the caller checked the vigilance");
     let mut agent = Box::new(Core::<S, D, A>::new(&config));
     let mut steps = 0;
     while agent.network().len() < nodes && steps < GROW_STEPS {
@@ -221,10 +223,22 @@ pub fn grow<S: Scalar, E: Task, const D: usize, const A: usize>(
     (agent, world)
 }
 
+/// The parameters of the benchmarked agent: the delayed-reward preset (BQ) with state vigilance
+/// `vigilance`.
+fn params(vigilance: f32) -> Params {
+    let mut p = Params::delayed_reward();
+    p.vigilance[0] = vigilance;
+    p
+}
+
 /// The grown network as a reference agent.
-fn reference_copy<const D: usize, const A: usize>(agent: &Core<f32, D, A>) -> RefTdAgent {
+fn reference_copy<const D: usize, const A: usize>(
+    agent: &Core<f32, D, A>,
+    vigilance: f32,
+) -> RefTdAgent {
     let mut params = RefParams::delayed().with_rule(RefTdRule::BQ);
     params.capacity = MAX_NODES;
+    params.vigilance[0] = f64::from(vigilance);
     let mut r = RefTdAgent::new(params, D, A);
     r.set_epsilon(f64::from(agent.epsilon()));
     *r.network_mut().nodes_mut() = widen_nodes(agent.network().categories());
@@ -301,25 +315,39 @@ fn env_ns<E: Task>(world: &World<E>) -> f64 {
     start.elapsed().as_secs_f64() * 1e9 / steps as f64
 }
 
-/// Runs the benchmark on a network grown on `task` to `nodes` committed nodes (1 to
-/// [`MAX_NODES`]; fewer if the task does not make that many in [`GROW_STEPS`] steps) from seed
-/// `seed`: `steps` timed steps of the core (at least one batch), a tenth of them of the
-/// reference.
+/// Runs the benchmark on a network grown on `task` with state vigilance `vigilance` to `nodes`
+/// committed nodes (1 to [`MAX_NODES`]; fewer if the task does not make that many in
+/// [`GROW_STEPS`] steps) from seed `seed`: `steps` timed steps of the core (at least one batch),
+/// a tenth of them of the reference.
 pub fn measure(
     task: &TaskSpec,
     nodes: usize,
+    vigilance: f32,
     steps: usize,
     seed: u64,
 ) -> Result<BenchResult, Error> {
     if nodes == 0 || nodes > MAX_NODES {
         return Err(Error::usage(format!("--nodes must be in 1..={MAX_NODES}")));
     }
-    Ok(with_task(task, seed, Measure { nodes, steps, seed }))
+    params(vigilance)
+        .check()
+        .map_err(|e| Error::usage(format!("--vigilance: {e}")))?;
+    Ok(with_task(
+        task,
+        seed,
+        Measure {
+            nodes,
+            vigilance,
+            steps,
+            seed,
+        },
+    ))
 }
 
 /// [`measure`] on the task's type.
 struct Measure {
     nodes: usize,
+    vigilance: f32,
     steps: usize,
     seed: u64,
 }
@@ -328,12 +356,13 @@ impl WithTask for Measure {
     type Output = BenchResult;
 
     fn run<T: Task, const D: usize, const A: usize>(self, env: T) -> BenchResult {
-        let (agent, world) = grow::<f32, T, D, A>(self.nodes, World::new(env, self.seed));
+        let world = World::new(env, self.seed);
+        let (agent, world) = grow::<f32, T, D, A>(self.nodes, self.vigilance, world);
         let steps = self.steps.max(BATCH);
         let core = time_steps(steps, || (agent.clone(), world.clone()), core_step);
         let reference = time_steps(
             (steps / 10).max(BATCH),
-            || (reference_copy(&agent), world.clone()),
+            || (reference_copy(&agent, self.vigilance), world.clone()),
             reference_step,
         );
         BenchResult {

@@ -19,6 +19,10 @@ pub struct BenchArgs {
     /// Committed nodes of the benchmarked network (at most 2048).
     #[arg(long, default_value_t = 256)]
     pub nodes: usize,
+    /// State vigilance of the grown network (default: the preset's 0.2; a continuous task's
+    /// network needs a finer one to grow, e.g. 0.9 on CartPole).
+    #[arg(long, default_value_t = 0.2)]
+    pub vigilance: f32,
     /// Timed steps of the core (the reference gets a tenth, at least one batch).
     #[arg(
         long,
@@ -41,14 +45,15 @@ pub fn bench(args: &BenchArgs) -> Result<(), Error> {
         o.check()?;
     }
     let spec = TaskSpec::of(args.task, FieldConfig::default().reward);
-    let r = measure(&spec, args.nodes, args.steps, args.seed)?;
+    let r = measure(&spec, args.nodes, args.vigilance, args.steps, args.seed)?;
     let speedup = r.reference_ns_per_step / r.core_ns_per_step;
     let ratio = r.core_ns_per_step / r.roofline_ns_per_step;
     let mut out = report::human(&[args.json.as_ref()]);
     writeln!(
         out,
-        "network of {} committed nodes (BQ-FALCON, f32, grown on {})",
+        "network of {} committed nodes (BQ-FALCON, f32, state vigilance {}, grown on {})",
         r.nodes,
+        args.vigilance,
         args.task.name()
     )?;
     writeln!(out, "  core step        {:>10.0} ns", r.core_ns_per_step)?;
@@ -73,6 +78,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), Error> {
             "version": env!("CARGO_PKG_VERSION"),
             "command_line": report::command_line(),
             "task": args.task,
+            "vigilance": args.vigilance,
             "seed": args.seed,
             "steps": args.steps,
             "nodes": r.nodes,
