@@ -189,7 +189,8 @@ pub struct CheckReport {
     pub episodes: u32,
     /// Steps taken in the first play of them.
     pub steps: u64,
-    /// Episodes that ended `terminated` with [`Env::is_success`].
+    /// Episodes that ended in the task's success ([`Env::is_success`]), terminated or truncated
+    /// (CartPole's success is to be truncated at its step limit).
     pub successes: u32,
 }
 
@@ -416,7 +417,7 @@ fn play<E: Env>(
             );
             observation = next.observation;
             if next.is_done() {
-                if next.terminated && env.is_success() {
+                if env.is_success() {
                     report.successes += 1;
                 }
                 if env.step(action) != Err(StepError::EpisodeOver) {

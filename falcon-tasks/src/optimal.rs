@@ -240,7 +240,8 @@ where
 /// `model` in a goal within `horizon` steps from the start state: backward induction,
 /// `V_{k+1}(s) = Σ p · (1 if the outcome is a terminal goal, 0 if terminal, else V_k(next))`.
 /// It rates a policy found for another objective (a discounted return, say) by the task's
-/// success within its step limit. An action `≥ A` in `policy` counts as action 0.
+/// success within its step limit. An action outside the model (`≥ A`) has no outcomes, so a
+/// state whose action is one never leads to the goal.
 ///
 /// ```
 /// use falcon_tasks::frozen_lake::FrozenLake4;
@@ -265,9 +266,8 @@ where
     for _ in 0..horizon {
         let before = values;
         for (s, value) in values.iter_mut().enumerate() {
-            let a = if policy[s] < A { policy[s] } else { 0 };
             *value = model
-                .transitions(s, a)
+                .transitions(s, policy[s])
                 .as_slice()
                 .iter()
                 .map(|o| {
@@ -359,7 +359,9 @@ mod tests {
         assert_eq!(policy_success(&Chain, &right, 3), 0.5);
         assert_eq!(policy_success(&Chain, &right, 4), 0.75);
         assert_eq!(policy_success(&Chain, &[0, 0, 0], 50), 0.0);
-        // An action out of range counts as action 0.
+        // An action out of range has no outcomes: from state 1 it ends nothing and reaches
+        // nothing.
+        assert_eq!(policy_success(&Chain, &[1, 2, 0], 50), 0.0);
         assert_eq!(policy_success(&Chain, &[7, 7, 7], 50), 0.0);
     }
 
@@ -380,9 +382,15 @@ mod tests {
             policy_success(&eight, &policy, 200)
         };
         let (g9, g99) = (of4(0.9), of4(0.99));
-        assert!((g9 - 0.730).abs() < 1e-3 && (g99 - 0.740).abs() < 1e-3, "{g9} {g99}");
+        assert!(
+            (g9 - 0.730).abs() < 1e-3 && (g99 - 0.740).abs() < 1e-3,
+            "{g9} {g99}"
+        );
         let (g9, g995) = (of8(0.9), of8(0.995));
-        assert!((g9 - 0.739).abs() < 1e-3 && (g995 - 0.894).abs() < 1e-3, "{g9} {g995}");
+        assert!(
+            (g9 - 0.739).abs() < 1e-3 && (g995 - 0.894).abs() < 1e-3,
+            "{g9} {g995}"
+        );
         // The success-maximizing policy of the horizon is the optimum itself.
         let best = solve(&four, Objective::Success, Some(100), 0.0);
         assert!((best.values[0] - four.optimum().success).abs() < 1e-12);
@@ -417,6 +425,11 @@ mod tests {
         // Moving costs; staying is free: the best return is 0 (stay), whatever the horizon.
         let s = solve(&Chain, Objective::Return { gamma: 1.0 }, None, TOLERANCE);
         assert_eq!((s.values, s.policy), ([0.0; 3], [0, 0, 0]));
+        // The values never change, so the first sweep converges; with tolerance 0 no sweep
+        // changes "no value by 0 or more", and the iteration runs to its limit.
+        assert_eq!((s.sweeps, s.converged), (1, true));
+        let never = solve(&Chain, Objective::Return { gamma: 1.0 }, None, 0.0);
+        assert_eq!((never.sweeps, never.converged), (MAX_SWEEPS, false));
         let o = optimum(&Chain, Some(10));
         assert_eq!(o.expected_return, 0.0);
         assert!((o.success - (1.0 - 0.5f64.powi(5))).abs() < 1e-15, "{o:?}");
@@ -433,6 +446,7 @@ mod tests {
         };
         let three = Outcomes::new([a, Outcome::default(), a]);
         assert_eq!(three.len(), 3);
+        assert!(!three.is_empty());
         assert_eq!(three.as_slice(), &[a, Outcome::default(), a]);
         assert_eq!(Outcomes::new([]), Outcomes::NONE);
     }

@@ -706,7 +706,14 @@ mod tests {
         path.push(DOWN);
         let mut env = CliffWalking::new();
         let mut learner = Script::new(&path);
-        let e = episode(&mut env, &mut learner, Some(3), true, &mut rng, &mut buffers);
+        let e = episode(
+            &mut env,
+            &mut learner,
+            Some(3),
+            true,
+            &mut rng,
+            &mut buffers,
+        );
         assert!(e.success && e.terminated);
         assert_eq!((e.steps, e.ret), (13, -13.0));
         assert_eq!(learner.learned.len(), 13);
@@ -722,7 +729,11 @@ mod tests {
         assert_eq!((e.steps, e.ret), (3, -300.0));
         assert_eq!(
             learner.learned,
-            [(0.0, 'C', Some(36)), (0.0, 'C', Some(36)), (0.0, 'T', Some(36))]
+            [
+                (0.0, 'C', Some(36)),
+                (0.0, 'C', Some(36)),
+                (0.0, 'T', Some(36))
+            ]
         );
         // Against the wall: −1 per step, the state stays.
         let mut learner = Script::new(&[LEFT]);
@@ -733,7 +744,10 @@ mod tests {
         let mut learner = Script::new(&path);
         let e = episode(&mut env, &mut learner, None, false, &mut rng, &mut buffers);
         assert!(e.success);
-        assert_eq!((learner.greedy_calls, learner.learned.len(), learner.ended), (13, 0, 0));
+        assert_eq!(
+            (learner.greedy_calls, learner.learned.len(), learner.ended),
+            (13, 0, 0)
+        );
     }
 
     #[test]

@@ -449,7 +449,12 @@ pub fn section(protocol: &Protocol, entries: &[Entry]) -> String {
 fn spread_text(s: Option<Spread>, digits: usize) -> String {
     s.map_or_else(
         || "-".to_string(),
-        |s| format!("{:.digits$} [{:.digits$}-{:.digits$}]", s.mean, s.min, s.max),
+        |s| {
+            format!(
+                "{:.digits$} [{:.digits$}-{:.digits$}]",
+                s.mean, s.min, s.max
+            )
+        },
     )
 }
 
@@ -487,21 +492,36 @@ mod tests {
             success: 1.0,
             expected_return: -13.0,
         });
-        let optimal = [run(&[-50.0], Some((-13.0, 1.0))), run(&[-40.0], Some((-13.0, 1.0)))];
+        let optimal = [
+            run(&[-50.0], Some((-13.0, 1.0))),
+            run(&[-40.0], Some((-13.0, 1.0))),
+        ];
         assert!(assess(Target::OptimalReturnInEveryRun, &optimal, cliff).met);
-        let one_off = [run(&[-50.0], Some((-13.0, 1.0))), run(&[-40.0], Some((-15.0, 1.0)))];
+        let one_off = [
+            run(&[-50.0], Some((-13.0, 1.0))),
+            run(&[-40.0], Some((-15.0, 1.0))),
+        ];
         let a = assess(Target::OptimalReturnInEveryRun, &one_off, cliff);
         assert!(!a.met);
-        assert_eq!(a.detail, "1 of 2 runs at the optimum -13; greedy returns -13.0, -15.0");
+        assert_eq!(
+            a.detail,
+            "1 of 2 runs at the optimum -13; greedy returns -13.0, -15.0"
+        );
         assert!(!assess(Target::OptimalReturnInEveryRun, &[run(&[0.0], None)], cliff).met);
 
         let lake = Some(Optimum {
             success: 0.744,
             expected_return: 0.744,
         });
-        let near = [run(&[0.0], Some((0.7, 0.70))), run(&[0.0], Some((0.74, 0.74)))];
+        let near = [
+            run(&[0.0], Some((0.7, 0.70))),
+            run(&[0.0], Some((0.74, 0.74))),
+        ];
         assert!(assess(Target::SuccessNearOptimum(0.05), &near, lake).met);
-        let far = [run(&[0.0], Some((0.6, 0.60))), run(&[0.0], Some((0.7, 0.70)))];
+        let far = [
+            run(&[0.0], Some((0.6, 0.60))),
+            run(&[0.0], Some((0.7, 0.70))),
+        ];
         assert!(!assess(Target::SuccessNearOptimum(0.05), &far, lake).met);
 
         let target = Target::ReturnReached {
@@ -544,7 +564,10 @@ mod tests {
         let lake = Protocol::of(TaskKind::FrozenLake8).unwrap();
         assert_eq!((lake.episodes, lake.eval_episodes), (20_000, 1_000));
         // Q-FALCON with the value-tracking overwrite; the discount for every agent.
-        assert_eq!(lake.agent(Variant::Capacity64), (AgentKind::Q, ScalarKind::F32, 64));
+        assert_eq!(
+            lake.agent(Variant::Capacity64),
+            (AgentKind::Q, ScalarKind::F32, 64)
+        );
         assert_eq!(lake.agent(Variant::Fixed).1, ScalarKind::Fixed);
         assert_eq!(lake.agent(Variant::Bpq).0, AgentKind::Bpq);
         assert_eq!(lake.name(Variant::Capacity64), "Q-FALCON, capacity 64");
@@ -563,7 +586,10 @@ mod tests {
         let cart = Protocol::of(TaskKind::Cartpole).unwrap();
         assert_eq!(
             cart.settings_text(),
-            ("--epsilon-decay 0.002".to_string(), "--vigilance 0.9".to_string())
+            (
+                "--epsilon-decay 0.002".to_string(),
+                "--vigilance 0.9".to_string()
+            )
         );
         assert_eq!(cart.options(Variant::Bpq).vigilance, None);
         assert_eq!(flags(&OptionArgs::default()), "-");

@@ -385,7 +385,11 @@ mod tests {
         assert_eq!(four.expected_return, four.success);
         let eight = TaskKind::FrozenLake8.optimum().unwrap();
         assert!((eight.success - 0.9132).abs() < 1e-4, "{eight:?}");
-        for kind in [TaskKind::Minefield, TaskKind::Cartpole, TaskKind::MountainCar] {
+        for kind in [
+            TaskKind::Minefield,
+            TaskKind::Cartpole,
+            TaskKind::MountainCar,
+        ] {
             assert!(kind.optimum().is_none());
         }
     }

@@ -466,12 +466,23 @@ fn tasks_refuse_what_they_cannot_run() {
         &["R-FALCON runs on the minefield only", "cartpole"],
     );
     refused(
-        &[&["run", "--task", "frozen-lake-8", "--agent", "ndp"][..], &long].concat(),
+        &[
+            &["run", "--task", "frozen-lake-8", "--agent", "ndp"][..],
+            &long,
+        ]
+        .concat(),
         &["Direct NDP runs on the minefield only", "frozen-lake-8"],
     );
     refused(
-        &[&["run", "--task", "mountain-car", "--capacity", "16"][..], &long].concat(),
-        &["capacity 16 is not compiled in for mountain-car", "[64, 8192]"],
+        &[
+            &["run", "--task", "mountain-car", "--capacity", "16"][..],
+            &long,
+        ]
+        .concat(),
+        &[
+            "capacity 16 is not compiled in for mountain-car",
+            "[64, 8192]",
+        ],
     );
     refused(
         &["paper", "--task", "cliff-walking", "--trials", "100000"],
@@ -490,8 +501,20 @@ fn tasks_refuse_what_they_cannot_run() {
 #[test]
 fn a_discrete_task_reports_its_optimum() {
     let out = host_sim(&[
-        "run", "--task", "frozen-lake-4", "--trials", "300", "--runs", "2", "--block", "100",
-        "--eval-trials", "50", "--quiet", "--json", "-",
+        "run",
+        "--task",
+        "frozen-lake-4",
+        "--trials",
+        "300",
+        "--runs",
+        "2",
+        "--block",
+        "100",
+        "--eval-trials",
+        "50",
+        "--quiet",
+        "--json",
+        "-",
     ]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -510,7 +533,15 @@ fn a_discrete_task_reports_its_optimum() {
     assert!(report.contains("failure"), "{report}");
 
     let out = host_sim(&[
-        "bench", "--task", "cliff-walking", "--nodes", "10", "--steps", "500", "--json", "-",
+        "bench",
+        "--task",
+        "cliff-walking",
+        "--nodes",
+        "10",
+        "--steps",
+        "500",
+        "--json",
+        "-",
     ]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -186,7 +186,10 @@ fn perfect_state_and_action_overwrite_option() {
     assert_eq!(same, LearnOutcome::Overwritten { index: 0 });
     assert_eq!(net.len(), 1);
     let w = net.categories()[0].reward_template();
-    assert!((w[0] - 0.6).abs() < 1e-6 && (w[1] - 0.4).abs() < 1e-6, "{w:?}");
+    assert!(
+        (w[0] - 0.6).abs() < 1e-6 && (w[1] - 0.4).abs() < 1e-6,
+        "{w:?}"
+    );
     assert_eq!(net.stats().overwrites, 1);
     // Another action at the same state fails the action channel: no overwrite, a new node.
     let gamma = net.contribution();

@@ -1,3 +1,5 @@
+use std::string::ToString;
+
 use super::*;
 use crate::env::check_env;
 use crate::optimal::{Objective, TOLERANCE, solve};
@@ -127,6 +129,10 @@ fn a_step_limit_truncates_and_refusals_change_nothing() {
     let before = env.clone();
     assert_eq!(env.step(4), Err(StepError::InvalidAction));
     assert_eq!(env.reset_to(48), Err(NotAState(48)));
+    assert_eq!(
+        NotAState(48).to_string(),
+        "state 48 is outside the task's states"
+    );
     assert_eq!(env, before);
     assert_eq!(env.reset_to(47), Ok(47));
     let mut state = [0.5f32; STATE_DIM];
@@ -142,5 +148,18 @@ fn the_checker_passes() {
         let report = check_env(&mut CliffWalking::new(), seed, 5, 1_000_000).unwrap();
         assert_eq!(report.successes, 5);
         check_env(&mut CliffWalking::with_step_limit(200), seed, 50, 200).unwrap();
+    }
+}
+
+/// The model's start and goal: value iteration starts on tile 36, and only tile 47 is a goal
+/// (from tile 1 the goal is 13 steps away too, so the optimum alone would not tell the two
+/// starts apart).
+#[test]
+fn the_model_starts_on_the_start_and_ends_on_the_goal() {
+    let env = CliffWalking::new();
+    assert_eq!(Model::start(&env), START);
+    assert!(Model::is_goal(&env, GOAL));
+    for s in (0..STATES).filter(|&s| s != GOAL) {
+        assert!(!Model::is_goal(&env, s), "{s}");
     }
 }

@@ -29,6 +29,12 @@ enum Flaw {
     StepsAfterEnd,
     Endless,
     Random,
+    /// A replay ends its episodes truncated where the first play terminated them.
+    FlagFlip,
+    /// Every episode is truncated at its end and counts as a success.
+    TruncatedSuccess,
+    /// Every episode terminates in a failure.
+    Fails,
 }
 
 impl Toy {
@@ -50,7 +56,7 @@ impl Env for Toy {
 
     fn reset(&mut self, seed: Option<u64>) -> u32 {
         // `resets` counts every reset, seeded or not: the random flaw's episode length depends
-        // on it, so replaying the same seed does not replay the episodes.
+        // on it, so replaying the same seed does not replay the episodes (the flag flip's end).
         self.resets += 1;
         self.n = 0;
         self.done = false;
@@ -74,11 +80,17 @@ impl Env for Toy {
         self.n += 1;
         let end = self.n >= self.end && self.flaw != Flaw::Endless;
         self.done = end;
+        // The flag flip truncates from the second play on (three resets per play).
+        let truncates = match self.flaw {
+            Flaw::FlagFlip => self.resets > 3,
+            Flaw::TruncatedSuccess => true,
+            _ => false,
+        };
         Ok(Step {
             observation: self.n,
             reward: 1.0,
-            terminated: end,
-            truncated: end && self.flaw == Flaw::BothFlags,
+            terminated: end && (!truncates || self.flaw == Flaw::BothFlags),
+            truncated: end && (truncates || self.flaw == Flaw::BothFlags),
             valid: if self.flaw == Flaw::StepValidDiffers {
                 1
             } else {
@@ -106,7 +118,7 @@ impl Env for Toy {
     }
 
     fn is_success(&self) -> bool {
-        self.done
+        self.done && self.flaw != Flaw::Fails
     }
 
     fn falcon_reward(&self, step: &Step<u32>) -> f32 {
@@ -129,6 +141,11 @@ fn the_tasks_pass_the_checker() {
     let mut corridor = Corridor::new(1);
     let report = check_env(&mut corridor, 2, 40, 20).unwrap();
     assert!(report.successes > 0 && report.successes <= 40, "{report:?}");
+    // Successes are the task's, however the episode ended.
+    let report = check_env(&mut Toy::new(Flaw::TruncatedSuccess), 5, 3, 5).unwrap();
+    assert_eq!(report.successes, 3);
+    let report = check_env(&mut Toy::new(Flaw::Fails), 5, 3, 5).unwrap();
+    assert_eq!(report.successes, 0);
     let report = check_env(&mut Toy::new(Flaw::None), 5, 3, 5).unwrap();
     // Three episodes of five steps, each terminated in a success.
     assert_eq!(
@@ -225,6 +242,12 @@ fn the_checker_finds_each_flaw() {
         check(Flaw::Random),
         Some(CheckError::NotDeterministic { episode: 1 })
     );
+    // The same observations and rewards, but truncated instead of terminated: not the same
+    // episode.
+    assert_eq!(
+        check(Flaw::FlagFlip),
+        Some(CheckError::NotDeterministic { episode: 0 })
+    );
     // An episode of exactly the limit passes; one step less does not.
     assert!(check_env(&mut Toy::new(Flaw::None), 5, 1, 5).is_ok());
     assert_eq!(
@@ -280,6 +303,17 @@ fn the_checker_refuses_a_bad_shape() {
             episode: 0,
             step: 0
         })
+    );
+}
+
+/// The fingerprint is FNV-1a over the eight little-endian bytes of a word: the reference values
+/// of the hash (computed independently: Python's `h ^= b; h *= 0x100000001b3 mod 2^64`).
+#[test]
+fn fingerprints_are_fnv_1a() {
+    assert_eq!(fnv(FNV_OFFSET, 0), 0xa8c7_f832_281a_39c5);
+    assert_eq!(
+        fnv(FNV_OFFSET, 0x0102_0304_0506_0708),
+        0x0c6d_4496_e178_59d5
     );
 }
 

@@ -199,3 +199,16 @@ fn the_checker_passes() {
         check_env(&mut FrozenLake::new_8x8(seed), seed, 200, 200).unwrap();
     }
 }
+
+/// An episode is not over until it ends: a step from the start into the wall and back keeps it
+/// going, and its steps are counted.
+#[test]
+fn the_episode_runs_until_its_end() {
+    let mut lake = FrozenLake::new_4x4(3);
+    assert!(!lake.is_done());
+    lake.reset_to(0).unwrap();
+    // From the corner, up slips to the corner, left or right: never into a hole.
+    lake.step(UP).unwrap();
+    assert!(!lake.is_done());
+    assert_eq!(lake.steps(), 1);
+}

@@ -133,3 +133,16 @@ fn the_checker_passes() {
         assert_eq!((report.steps, report.successes), (20 * 200, 0));
     }
 }
+
+/// The step count and the end: three steps are three, and the episode is not over before its
+/// end.
+#[test]
+fn steps_count_and_the_episode_runs_until_its_end() {
+    let mut env = MountainCar::new(4);
+    env.reset_to([-0.5, 0.0]);
+    for n in 1..=3 {
+        env.step(COAST).unwrap();
+        assert_eq!(env.steps(), n);
+        assert!(!env.is_done());
+    }
+}

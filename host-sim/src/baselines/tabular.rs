@@ -416,7 +416,10 @@ mod tests {
         one_hot[37] = 1.0;
         assert_eq!(lake.state_index(&one_hot), 37);
         let cliff = TabularParams::from_config(&config, TaskKind::CliffWalking);
-        assert_eq!(cliff.model_size().description, "48 states x 4 actions, 192 entries");
+        assert_eq!(
+            cliff.model_size().description,
+            "48 states x 4 actions, 192 entries"
+        );
         assert_eq!(
             cart.model_size().description,
             "10000 states x 2 actions (10 bins on each of 4 values), 20000 entries"

@@ -83,7 +83,10 @@ pub fn tasks(args: &TasksArgs) -> Result<(), Error> {
             let path = args
                 .out
                 .join(format!("{}-{}.json", task.name(), variant.stem()));
-            report::write_file(&path, format!("{}\n", serde_json::to_string_pretty(&doc)?).as_bytes())?;
+            report::write_file(
+                &path,
+                format!("{}\n", serde_json::to_string_pretty(&doc)?).as_bytes(),
+            )?;
             entries.push(Entry {
                 variant,
                 results,
@@ -93,7 +96,12 @@ pub fn tasks(args: &TasksArgs) -> Result<(), Error> {
         markdown.push_str(&section(protocol, &entries));
         let summaries: Vec<_> = entries
             .iter()
-            .map(|e| (protocol.name(e.variant), crate::experiment::summarize(&e.results)))
+            .map(|e| {
+                (
+                    protocol.name(e.variant),
+                    crate::experiment::summarize(&e.results),
+                )
+            })
             .collect();
         let series: Vec<_> = summaries
             .iter()

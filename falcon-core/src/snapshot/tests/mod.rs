@@ -231,7 +231,12 @@ fn format_v1_byte_by_byte() {
 fn overwrite_options_share_one_byte() {
     // The byte sits after the 15 choice-to-prediction-vigilance floats and match tracking.
     let at = 16 * 4;
-    for (byte, state, state_action) in [(0, false, false), (1, true, false), (2, false, true), (3, true, true)] {
+    for (byte, state, state_action) in [
+        (0, false, false),
+        (1, true, false),
+        (2, false, true),
+        (3, true, true),
+    ] {
         let mut p = Params::delayed_reward();
         p.overwrite_on_perfect_state_match = state;
         p.overwrite_on_perfect_state_action_match = state_action;
