@@ -197,7 +197,6 @@ fn perfect_state_and_action_overwrite_option() {
     assert_eq!(other, LearnOutcome::Committed { index: 1 });
     assert_eq!(net.stats().overwrites, 1);
     // The first option alone overwrites on the state match whatever the action.
-    let mut p = p;
     p.overwrite_on_perfect_state_match = true;
     let mut net = Falcon::<f32, 4, 5, 8>::new(&p.check().unwrap());
     let gamma = net.contribution();
