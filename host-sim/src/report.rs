@@ -265,9 +265,16 @@ pub fn config_json(exp: &Experiment, reward: Reward) -> Value {
 }
 
 /// The blocks as CSV with a header line.
-pub fn to_csv(blocks: &[BlockSummary]) -> String {
-    let mut out = String::from(
-        "first_trial,last_trial,success,success_min,success_max,success_ci95,failure,timeout,mean_return,normalized_step,nodes,nodes_min,nodes_max,evictions,clamps\n",
+pub fn to_csv(blocks: &[BlockSummary], task: TaskKind) -> String {
+    // The columns of the minefield's files stay where readers of them look (the failure is its
+    // hit-mine rate); the mean return comes last.
+    let failure = if task == TaskKind::Minefield {
+        "hit_mine"
+    } else {
+        "failure"
+    };
+    let mut out = format!(
+        "first_trial,last_trial,success,success_min,success_max,success_ci95,{failure},timeout,normalized_step,nodes,nodes_min,nodes_max,evictions,clamps,mean_return\n",
     );
     for b in blocks {
         let step = b
@@ -286,13 +293,13 @@ pub fn to_csv(blocks: &[BlockSummary]) -> String {
                 .map_or_else(String::new, |h| h.to_string()),
             b.failure,
             b.timeout,
-            b.mean_return,
             step,
             b.nodes,
             b.nodes_spread.min,
             b.nodes_spread.max,
             b.evictions,
-            b.clamps
+            b.clamps,
+            b.mean_return
         );
     }
     out

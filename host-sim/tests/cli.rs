@@ -530,6 +530,23 @@ fn a_discrete_task_reports_its_optimum() {
     }
     let report = text(&out.stderr);
     assert!(report.contains("optimum (value iteration)"), "{report}");
+
+    // The CSV: the minefield's columns where its readers look (firmware/tools reads them), the
+    // mean return last; off the minefield the failure column says so.
+    let csv_header = |task: &str| {
+        let out = host_sim(&[
+            "run", "--task", task, "--trials", "20", "--runs", "1", "--block", "10", "--quiet",
+            "--csv", "-",
+        ]);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        text(&out.stdout).lines().next().unwrap().to_string()
+    };
+    assert_eq!(
+        csv_header("minefield"),
+        "first_trial,last_trial,success,success_min,success_max,success_ci95,hit_mine,timeout,\
+         normalized_step,nodes,nodes_min,nodes_max,evictions,clamps,mean_return"
+    );
+    assert!(csv_header("frozen-lake-4").contains(",failure,timeout,"));
     assert!(report.contains("failure"), "{report}");
 
     let out = host_sim(&[

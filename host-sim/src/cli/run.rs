@@ -107,7 +107,7 @@ pub fn run(args: &RunArgs) -> Result<(), Error> {
         o.write(format!("{}\n", serde_json::to_string_pretty(&doc)?).as_bytes())?;
     }
     if let Some(o) = &args.csv {
-        o.write(report::to_csv(&blocks).as_bytes())?;
+        o.write(report::to_csv(&blocks, task).as_bytes())?;
     }
     if let Some(path) = &args.plot {
         report::write_curves(path, &label, &[(label.clone(), &blocks)], task)?;
