@@ -176,6 +176,26 @@ macro_rules! capacity_menu {
             }
         }
 
+        /// [`instantiate`] on the minefield only: for code that runs nowhere else (R-FALCON,
+        /// `eval`'s snapshots, `compare`'s lockstep), so that it is compiled for the minefield's
+        /// shape alone.
+        pub fn instantiate_minefield<F: Instantiate>(
+            scalar: ScalarKind,
+            capacity: usize,
+            f: F,
+        ) -> Option<F::Output> {
+            fn at<S: Scalar + Send + 'static, F: Instantiate>(
+                capacity: usize,
+                f: F,
+            ) -> Option<F::Output> {
+                capacity_menu!(@minefield capacity, f, S, $([$task: ($d, $a) $($cap),+])+)
+            }
+            match scalar {
+                ScalarKind::F32 => at::<f32, F>(capacity, f),
+                ScalarKind::Fixed => at::<I16F16, F>(capacity, f),
+            }
+        }
+
         /// Runs `f` at scalar `S`, the shape of `task` and capacity `capacity`, if it is on the
         /// menu.
         fn at_capacity<S: Scalar + Send + 'static, F: Instantiate>(
@@ -192,6 +212,12 @@ macro_rules! capacity_menu {
         }
     };
     (@first [$($cap:literal),+] $($rest:tt)*) => { [$($cap),+] };
+    (@minefield $capacity:ident, $f:ident, $s:ty, [Minefield: ($d:expr, $a:expr) $($cap:literal),+] $($rest:tt)*) => {
+        match $capacity {
+            $($cap => Some($f.run::<$s, { $d }, { $a }, $cap>()),)+
+            _ => None,
+        }
+    };
     (@first_len [$($cap:literal),+] $($rest:tt)*) => { [$($cap),+].len() };
 }
 
@@ -260,5 +286,15 @@ mod tests {
             assert!(menu.contains(&DEFAULT_CAPACITY), "{task:?}");
         }
         assert_eq!(capacities(TaskKind::Minefield), CAPACITIES);
+        // The minefield's own entry point is the minefield's menu, and nothing else.
+        for scalar in [ScalarKind::F32, ScalarKind::Fixed] {
+            for capacity in 0..=CAPACITIES[CAPACITIES.len() - 1] + 1 {
+                assert_eq!(
+                    instantiate_minefield(scalar, capacity, Probe),
+                    instantiate(TaskKind::Minefield, scalar, capacity, Probe),
+                    "{capacity}"
+                );
+            }
+        }
     }
 }

@@ -14,7 +14,9 @@ use falcon_core::{
 };
 use rand_pcg::Pcg32;
 
-use crate::agents::{AgentSpec, Instantiate, ScalarKind, instantiate};
+use crate::agents::{
+    AgentKind, AgentSpec, Instantiate, ScalarKind, instantiate, instantiate_minefield,
+};
 use crate::learner::{After, Learner, LearnerStats, View};
 use crate::task::TaskKind;
 
@@ -47,29 +49,32 @@ pub trait FalconAgent: Learner {
     fn start_trial(&mut self, start_reward: f32) -> Result<(), falcon_core::Error>;
 }
 
-/// A fresh agent of `spec` for `task`; `None` if its kind is a baseline or its capacity is not
-/// on the task's menu.
+/// A fresh agent of `spec` for `task`; `None` if its kind is a baseline, its capacity is not on
+/// the task's menu, or it is R-FALCON off the minefield (R-FALCON is compiled for the
+/// minefield's shape only).
 pub fn new(spec: &AgentSpec, task: TaskKind) -> Option<Box<dyn FalconAgent>> {
-    if !spec.kind.is_falcon() {
-        return None;
+    match spec.kind.td_rule() {
+        Some(_) => instantiate(task, spec.scalar, spec.capacity, Fresh(spec)),
+        None if spec.kind == AgentKind::R && task == TaskKind::Minefield => {
+            instantiate_minefield(spec.scalar, spec.capacity, FreshReactive(spec))
+        }
+        None => None,
     }
-    instantiate(task, spec.scalar, spec.capacity, Fresh(spec))
 }
 
-/// The agent of kind `kind` that the snapshot `bytes` holds, at the shape of `task`, number type
-/// `scalar` and capacity `capacity`; `None` if the capacity is not on the menu. A bare network
+/// The minefield agent of kind `kind` that the snapshot `bytes` holds, at number type `scalar`
+/// and capacity `capacity`; `None` if the capacity is not on the menu. A bare network
 /// (`SnapshotKind::Network`) is loaded as R-FALCON, which refuses it.
 pub fn load(
-    task: TaskKind,
     scalar: ScalarKind,
     capacity: usize,
     kind: SnapshotKind,
     bytes: &[u8],
 ) -> Option<Result<Box<dyn FalconAgent>, SnapshotError>> {
-    instantiate(task, scalar, capacity, Loaded { kind, bytes })
+    instantiate_minefield(scalar, capacity, Loaded { kind, bytes })
 }
 
-/// [`new`] at the menu's types.
+/// [`new`] of a TD-FALCON at the menu's types.
 struct Fresh<'a>(&'a AgentSpec);
 
 impl Instantiate for Fresh<'_> {
@@ -79,21 +84,31 @@ impl Instantiate for Fresh<'_> {
         self,
     ) -> Self::Output {
         let spec = self.0;
-        match spec.kind.td_rule() {
-            None => Box::new(Reactive::<S, D, A, CAP> {
-                agent: Box::new(RFalcon::new(&spec.config)),
-                merges: 0,
-            }),
-            Some(rule) => {
-                let mut params: Params = *spec.config.params();
-                params.td.rule = rule;
-                let config = params.check().expect("the rule does not affect validity");
-                Box::new(Td::<S, D, A, CAP> {
-                    agent: Box::new(TdFalcon::new(&config)),
-                    merges: 0,
-                })
-            }
+        let mut params: Params = *spec.config.params();
+        if let Some(rule) = spec.kind.td_rule() {
+            params.td.rule = rule;
         }
+        let config = params.check().expect("the rule does not affect validity");
+        Box::new(Td::<S, D, A, CAP> {
+            agent: Box::new(TdFalcon::new(&config)),
+            merges: 0,
+        })
+    }
+}
+
+/// [`new`] of an R-FALCON at the minefield menu's types.
+struct FreshReactive<'a>(&'a AgentSpec);
+
+impl Instantiate for FreshReactive<'_> {
+    type Output = Box<dyn FalconAgent>;
+
+    fn run<S: Scalar + Send + 'static, const D: usize, const A: usize, const CAP: usize>(
+        self,
+    ) -> Self::Output {
+        Box::new(Reactive::<S, D, A, CAP> {
+            agent: Box::new(RFalcon::new(&self.0.config)),
+            merges: 0,
+        })
     }
 }
 
@@ -444,15 +459,9 @@ mod tests {
         let bytes = learner.snapshot().unwrap().unwrap();
         let mut buf = vec![0; core.snapshot_len()];
         assert_eq!(bytes, core.save(&mut buf).unwrap());
-        let mut loaded = load(
-            TaskKind::Minefield,
-            ScalarKind::Fixed,
-            CAP,
-            SnapshotKind::TdFalcon,
-            &bytes,
-        )
-        .unwrap()
-        .unwrap();
+        let mut loaded = load(ScalarKind::Fixed, CAP, SnapshotKind::TdFalcon, &bytes)
+            .unwrap()
+            .unwrap();
         // The loaded agent holds what was saved: nodes, counters, ε and the TD counters.
         assert_eq!(loaded.snapshot().unwrap().unwrap(), bytes);
         assert_eq!(
@@ -465,37 +474,16 @@ mod tests {
             played,
             greedy(|o, rng| core.act_greedy(&o.state, mask(o), rng).unwrap())
         );
+        assert!(load(ScalarKind::Fixed, CAP + 1, SnapshotKind::TdFalcon, &bytes).is_none());
         assert!(
-            load(
-                TaskKind::Minefield,
-                ScalarKind::Fixed,
-                CAP + 1,
-                SnapshotKind::TdFalcon,
-                &bytes
-            )
-            .is_none()
+            load(ScalarKind::F32, CAP, SnapshotKind::TdFalcon, &bytes)
+                .unwrap()
+                .is_err()
         );
         assert!(
-            load(
-                TaskKind::Minefield,
-                ScalarKind::F32,
-                CAP,
-                SnapshotKind::TdFalcon,
-                &bytes
-            )
-            .unwrap()
-            .is_err()
-        );
-        assert!(
-            load(
-                TaskKind::Minefield,
-                ScalarKind::Fixed,
-                CAP,
-                SnapshotKind::RFalcon,
-                &bytes
-            )
-            .unwrap()
-            .is_err()
+            load(ScalarKind::Fixed, CAP, SnapshotKind::RFalcon, &bytes)
+                .unwrap()
+                .is_err()
         );
     }
 
@@ -521,15 +509,9 @@ mod tests {
         let bytes = learner.snapshot().unwrap().unwrap();
         let mut buf = vec![0; core.snapshot_len()];
         assert_eq!(bytes, core.save(&mut buf).unwrap());
-        let mut loaded = load(
-            TaskKind::Minefield,
-            ScalarKind::F32,
-            CAP,
-            SnapshotKind::RFalcon,
-            &bytes,
-        )
-        .unwrap()
-        .unwrap();
+        let mut loaded = load(ScalarKind::F32, CAP, SnapshotKind::RFalcon, &bytes)
+            .unwrap()
+            .unwrap();
         assert_eq!(loaded.snapshot().unwrap().unwrap(), bytes);
         let played = greedy(|o, rng| loaded.act_greedy(view(o), rng));
         assert_eq!(
@@ -539,15 +521,9 @@ mod tests {
         let mut buf = vec![0; core.network().snapshot_len()];
         let network = core.network().save(&mut buf).unwrap();
         assert!(
-            load(
-                TaskKind::Minefield,
-                ScalarKind::F32,
-                CAP,
-                SnapshotKind::Network,
-                network
-            )
-            .unwrap()
-            .is_err(),
+            load(ScalarKind::F32, CAP, SnapshotKind::Network, network)
+                .unwrap()
+                .is_err(),
             "a bare network is no agent"
         );
         learner.begin_trial(0.25);

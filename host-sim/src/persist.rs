@@ -38,7 +38,6 @@ use crate::experiment::EVAL_SALT;
 use crate::falcon::{self, FalconAgent};
 use crate::learner::View;
 use crate::report;
-use crate::task::TaskKind;
 
 /// The largest file `load_agent` reads: a snapshot of the largest capacity of the menu.
 pub const MAX_FILE_LEN: usize =
@@ -110,7 +109,7 @@ pub fn load_agent(bytes: &[u8]) -> Result<(SnapshotInfo, Box<dyn FalconAgent>), 
         _ => None,
     };
     let agent = scalar
-        .and_then(|scalar| falcon::load(TaskKind::Minefield, scalar, capacity, info.kind, bytes))
+        .and_then(|scalar| falcon::load(scalar, capacity, info.kind, bytes))
         .ok_or_else(|| Error::run(format!("capacity {capacity} is not compiled in")))??;
     Ok((info, agent))
 }

@@ -25,12 +25,11 @@ use falcon_reference::lockstep::{
 
 use super::args::{OptionArgs, Reward};
 use crate::agents::{
-    AgentKind, CAPACITIES, DEFAULT_CAPACITY, Instantiate, ScalarKind, instantiate,
+    AgentKind, CAPACITIES, DEFAULT_CAPACITY, Instantiate, ScalarKind, instantiate_minefield,
 };
 use crate::error::Error;
 use crate::experiment::run_seeds;
 use crate::report::{self, Output};
-use crate::task::TaskKind;
 
 /// Arguments of `compare`.
 #[derive(Debug, Clone, clap::Args)]
@@ -111,18 +110,13 @@ pub fn compare(args: &CompareArgs) -> Result<(), Error> {
         agent_seed,
         strict: args.strict,
     };
-    let result = instantiate(
-        TaskKind::Minefield,
-        ScalarKind::F32,
-        args.capacity,
-        Lockstep(&spec),
-    )
-    .ok_or_else(|| {
-        Error::usage(format!(
-            "capacity {} is not compiled in; choose one of {CAPACITIES:?}",
-            args.capacity
-        ))
-    })??;
+    let result = instantiate_minefield(ScalarKind::F32, args.capacity, Lockstep(&spec))
+        .ok_or_else(|| {
+            Error::usage(format!(
+                "capacity {} is not compiled in; choose one of {CAPACITIES:?}",
+                args.capacity
+            ))
+        })??;
     let mut out = report::human(&[args.json.as_ref()]);
     writeln!(
         out,
