@@ -411,10 +411,10 @@ fn play<E: Env>(
             }
             *print = fnv(*print, next.reward.to_bits());
             *print = fnv(*print, u64::from(r.to_bits()));
-            *print = fnv(
-                *print,
-                u64::from(next.terminated) | u64::from(next.truncated) << 1,
-            );
+            // How the episode ended: a step that ends it has exactly one of the two flags (both
+            // are refused above), and the steps after it are a new episode's, so `terminated`
+            // alone tells a termination, a truncation and a step that goes on apart.
+            *print = fnv(*print, u64::from(next.terminated));
             observation = next.observation;
             if next.is_done() {
                 if env.is_success() {
