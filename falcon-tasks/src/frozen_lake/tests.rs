@@ -212,3 +212,14 @@ fn the_episode_runs_until_its_end() {
     assert!(!lake.is_done());
     assert_eq!(lake.steps(), 1);
 }
+
+/// Both maps start on their `S` tile, 0: the environment's episodes and the model's optimum.
+#[test]
+fn both_maps_start_on_the_start_tile() {
+    let mut four = FrozenLake::new_4x4(1);
+    let mut eight = FrozenLake::new_8x8(1);
+    assert_eq!((four.state(), eight.state()), (0, 0));
+    assert_eq!((four.reset(Some(2)), eight.reset(None)), (0, 0));
+    assert_eq!((Model::start(&four), Model::start(&eight)), (0, 0));
+    assert_eq!((MAP_4X4.tile(0), MAP_8X8.tile(0)), (Some(b'S'), Some(b'S')));
+}
