@@ -1,8 +1,6 @@
 use std::string::ToString;
 
 use super::*;
-use crate::corridor::Corridor;
-use crate::minefield::{Config, Minefield};
 
 /// A toy task to break one rule at a time: a counter that ends at `end`, action 0 or 1.
 #[derive(Debug, Clone)]
@@ -130,17 +128,10 @@ impl Env for Toy {
     }
 }
 
-/// The checker passes the paper's minefield, the corridor and a sound toy, and counts what it
-/// played.
+/// The checker passes a sound toy and counts what it played (the tasks' own checks are in
+/// each task's tests and in `tests/env.rs`).
 #[test]
-fn the_tasks_pass_the_checker() {
-    let mut field = Minefield::new(Config::default(), 3).unwrap();
-    let report = check_env(&mut field, 11, 50, 30).unwrap();
-    assert_eq!(report.episodes, 50);
-    assert!(report.steps >= 50 && report.steps <= 50 * 30, "{report:?}");
-    let mut corridor = Corridor::new(1);
-    let report = check_env(&mut corridor, 2, 40, 20).unwrap();
-    assert!(report.successes > 0 && report.successes <= 40, "{report:?}");
+fn a_sound_toy_passes_the_checker() {
     // Successes are the task's, however the episode ended.
     let report = check_env(&mut Toy::new(Flaw::TruncatedSuccess), 5, 3, 5).unwrap();
     assert_eq!(report.successes, 3);
@@ -422,31 +413,4 @@ fn errors_say_what_is_wrong() {
     for (e, text) in all {
         assert_eq!(e.to_string(), text);
     }
-}
-
-/// The minefield's and the corridor's steps as the trait gives them are their own steps.
-#[test]
-fn the_trait_steps_are_the_tasks_steps() {
-    let mut a = Minefield::new(Config::default(), 8).unwrap();
-    let mut b = a.clone();
-    let action = a.observation().valid_actions().next().unwrap();
-    let own = a.step(action).unwrap();
-    let via = Env::step(&mut b, action).unwrap();
-    assert_eq!(via.observation, own.observation);
-    assert_eq!(via.reward, f64::from(own.reward));
-    assert_eq!(
-        (via.terminated, via.truncated),
-        (own.terminated, own.truncated)
-    );
-    assert_eq!(via.valid, u32::from(own.observation.valid));
-    let mut state = [0.0; 18];
-    b.encode(&via.observation, &mut state);
-    assert_eq!(state, own.observation.state);
-    assert_eq!(b.falcon_reward(&via), own.reward);
-    let mut c = Corridor::new(2);
-    let mut d = c.clone();
-    let own = c.step(1).unwrap();
-    let via = Env::step(&mut d, 1).unwrap();
-    assert_eq!(via.observation, own.observation);
-    assert_eq!(Env::valid(&d), u32::from(own.observation.valid));
 }
