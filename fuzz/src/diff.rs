@@ -159,6 +159,7 @@ pub fn contract(gamma: [f64; 3], x: &Exact, extra_match: [f64; 3], confidence: f
         matching,
         confidence,
         overlap: DELTA,
+        exact_inputs: [true; 3],
     }
 }
 
@@ -563,7 +564,10 @@ pub fn run_td(config: &Config, seed: u64, ops: &[TdOp]) {
             let extra = 2.0 * (dq_new + reward_diff + DELTA);
             let exact = Exact::new(&pattern);
             let gamma = before.contribution().map(f64::from);
-            let tol = contract(gamma, &exact, [0.0, 0.0, extra], conf_tol);
+            let mut tol = contract(gamma, &exact, [0.0, 0.0, extra], conf_tol);
+            // Each side presents its own Q_new: a perfect reward match on one side is none on
+            // the other.
+            tol.exact_inputs[2] = false;
             let search = Search::Learning {
                 clock: u64::from(before.clock()),
             };

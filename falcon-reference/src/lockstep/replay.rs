@@ -15,9 +15,11 @@
 //! - **resonance**: a match value within [`Tolerances::matching`] of the vigilance it is tested
 //!   against (the baseline, or the state vigilance raised by match tracking) may pass or fail,
 //!   except a match against a vigilance of 0 (m ≥ 0 on both sides) and an exact match of 1
-//!   against a vigilance of 1 on a channel that learns fast (β = 1: its templates are minima of
-//!   inputs, exact on both sides, so both compute m = 1; with β < 1 the templates round, and a
-//!   match of 1 may be one ulp below it on the other side);
+//!   against a vigilance of 1 on a channel that learns fast and whose input both sides hold
+//!   exactly ([`Tolerances::exact_inputs`]; β = 1: its templates are minima of inputs, exact on
+//!   both sides, so both compute m = 1; with β < 1 the templates round, and a match of 1 may be
+//!   one ulp below it on the other side; and an input each side computes, like TD-FALCON's
+//!   Q_new, may differ);
 //! - **the overwrite option**: a state match within the tolerance below 1 may count as 1;
 //! - **eviction**: any evictable node whose confidence is within [`Tolerances::confidence`] of
 //!   the lowest may be the victim; for the redundancy policy, any pair whose state overlap is
@@ -96,6 +98,17 @@ pub enum Search {
     },
     /// A prediction: the prediction vigilance, no match tracking (§3 item 4).
     Prediction,
+}
+
+/// What an option of the redundancy policy does.
+#[derive(Debug, Clone, Copy)]
+enum Redundancy {
+    /// Merge the pattern into node `j`.
+    Merge(usize),
+    /// Evict node `v` of a pair.
+    Evict(usize),
+    /// A pair whose nodes were both used in this step: the pattern merges instead.
+    Blocked,
 }
 
 /// The fewest near-tie decisions (in words) that take the `search` for pattern `x` with
@@ -303,30 +316,40 @@ impl Replay<'_> {
     /// node) pair whose state overlap is within [`Tolerances::overlap`] of the closest may be
     /// taken, a compatibility or value test within the match tolerance of its channel of its
     /// threshold may go either way, and either node of a pair whose confidences are within
-    /// [`Tolerances::confidence`] may be the victim.
+    /// [`Tolerances::confidence`] may be the victim; an option whose tests pass within their
+    /// tolerance is not certain. A pair whose nodes were both used in this
+    /// step counts as closest all the same, and then the pattern merges into the closest node
+    /// it may merge into (or, with none, the lowest-confidence eviction applies), as
+    /// [`RefNetwork::learn`] does.
     fn redundant(&self, clock: u64, flips: Vec<String>, best: &mut Option<Vec<String>>) {
         let net = self.net;
         let rho = net.params().vigilance;
         let tol = self.tol;
         let near = |k: usize, v: f64, threshold: f64| (v - threshold).abs() < tol.matching[k];
         // (state overlap, whether it is certain, what it does)
-        let mut options: Vec<(f64, bool, SearchEnd)> = Vec::new();
+        let mut options: Vec<(f64, bool, Redundancy)> = Vec::new();
+        // A test passes for sure when it passes here and lies beyond the tolerance of its
+        // threshold; within it, it may go either way.
+        let passes = |k: usize, v: f64, threshold: f64| v >= threshold && !near(k, v, threshold);
         let compat = |a: [&[f64]; 3], b: &RefNode| {
             let (o2, o3) = (and_norm(a[1], &b.action), and_norm(a[2], &b.reward));
-            let sure = o2 >= rho[1] && o3 >= rho[2];
+            let sure = passes(1, o2, rho[1]) && passes(2, o3, rho[2]);
             let maybe =
                 (o2 >= rho[1] || near(1, o2, rho[1])) && (o3 >= rho[2] || near(2, o3, rho[2]));
             maybe.then(|| (and_norm(a[0], &b.state), sure))
         };
         for (j, node) in net.nodes().iter().enumerate() {
-            let value_ok = self.x[2][0] <= node.reward[0];
-            if !(value_ok || near(2, self.x[2][0], node.reward[0])) {
+            // The value test x₃,₁ ≤ w₃,₁, against the threshold w₃,₁.
+            let (value, threshold) = (self.x[2][0], node.reward[0]);
+            if !(value <= threshold || near(2, value, threshold)) {
                 continue;
             }
+            let value_sure = value <= threshold && !near(2, value, threshold);
             if let Some((o, sure)) = compat(self.x, node) {
-                options.push((o, sure && value_ok, SearchEnd::Merged(j)));
+                options.push((o, sure && value_sure, Redundancy::Merge(j)));
             }
         }
+        let merges = options.clone();
         let nodes = net.nodes();
         for (a, na) in nodes.iter().enumerate() {
             let t = [&na.state[..], &na.action[..], &na.reward[..]];
@@ -345,39 +368,58 @@ impl Replay<'_> {
                         .then(x.last_used.cmp(&y.last_used))
                         .then(i.cmp(&j))
                 }) else {
+                    options.push((o, sure, Redundancy::Blocked));
                     continue;
                 };
                 for &v in &usable {
                     let close =
                         (nodes[v].confidence - nodes[first].confidence).abs() < tol.confidence;
                     if v == first || close {
-                        options.push((o, sure && v == first, SearchEnd::Evicted(v)));
+                        options.push((o, sure && v == first, Redundancy::Evict(v)));
                     }
                 }
             }
         }
-        // The closest option that is certain (or the fallback if there is none), then every
-        // option within the tolerance of it or closer.
+        self.closest(&options, clock, flips, best, &merges);
+    }
+
+    /// Takes the closest option that is certain (or the fallback if there is none), then every
+    /// option within [`Tolerances::overlap`] of it or closer; `merges` are the options a
+    /// blocked pair falls back to.
+    fn closest(
+        &self,
+        options: &[(f64, bool, Redundancy)],
+        clock: u64,
+        flips: Vec<String>,
+        best: &mut Option<Vec<String>>,
+        merges: &[(f64, bool, Redundancy)],
+    ) {
         let top = options
             .iter()
             .filter(|(_, sure, _)| *sure)
             .map(|(o, _, _)| *o)
             .fold(f64::NEG_INFINITY, f64::max);
         let mut chosen = false;
-        let mut sorted = options.clone();
+        let mut sorted = options.to_vec();
+        // Stable: of equal overlaps, a merge (listed first) is taken before a pair.
         sorted.sort_by(|a, b| b.0.total_cmp(&a.0));
-        for (o, sure, end) in sorted {
-            if o < top - tol.overlap {
+        for (o, sure, what) in sorted {
+            if o < top - self.tol.overlap {
                 break;
             }
             let mut flips = flips.clone();
             if !(sure && o == top) || chosen {
                 flips.push(format!(
-                    "redundancy choice {end:?} (state overlap {o:.6}, closest certain {top:.6})"
+                    "redundancy choice {what:?} (state overlap {o:.6}, closest certain {top:.6})"
                 ));
             }
             chosen |= sure && o == top;
-            self.end(end, flips, best);
+            match what {
+                Redundancy::Merge(j) => self.end(SearchEnd::Merged(j), flips, best),
+                Redundancy::Evict(v) => self.end(SearchEnd::Evicted(v), flips, best),
+                // Both nodes were used in this step: the closest merge instead.
+                Redundancy::Blocked => self.closest(merges, clock, flips, best, &[]),
+            }
         }
         if top == f64::NEG_INFINITY {
             // No certain option: the fallback of the rule.
@@ -406,7 +448,10 @@ impl Replay<'_> {
             .filter(|&k| {
                 (m[k] - rho[k]).abs() < self.tol.matching[k]
                     && rho[k] > 0.0
-                    && !(m[k] == 1.0 && rho[k] == 1.0 && p.beta[k] == 1.0)
+                    && !(m[k] == 1.0
+                        && rho[k] == 1.0
+                        && p.beta[k] == 1.0
+                        && self.tol.exact_inputs[k])
             })
             .collect();
         excluded[j] = true;

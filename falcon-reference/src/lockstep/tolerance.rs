@@ -57,6 +57,11 @@ pub struct Tolerances {
     pub confidence: f64,
     /// Two state overlaps this close may come in either order (the redundancy policy).
     pub overlap: f64,
+    /// Per channel, whether both sides present the same input bit for bit (a given input);
+    /// `false` for an input each side computes itself, as TD-FALCON's reward field
+    /// (Q_new, 1 − Q_new). A perfect match against a vigilance of 1 is a near-tie only on a
+    /// channel whose input is not exact or whose templates round (β < 1).
+    pub exact_inputs: [bool; 3],
 }
 
 impl Tolerances {
@@ -66,5 +71,6 @@ impl Tolerances {
         matching: [MATCH_TOLERANCE; 3],
         confidence: CONFIDENCE_TOLERANCE,
         overlap: OVERLAP_TOLERANCE,
+        exact_inputs: [true; 3],
     };
 }

@@ -4,8 +4,8 @@
 use falcon_core::LearnOutcome;
 
 use super::super::replay::{Search, SearchEnd, near_tie, reach};
-use super::{STATE_ONLY, TOL, learning, network, params};
-use crate::network::RefNetwork;
+use super::{STATE_ONLY, TOL, Tolerances, learning, network, params};
+use crate::network::{RefLearnOutcome, RefNetwork};
 use crate::params::RefOnCapacity;
 
 #[test]
@@ -55,6 +55,23 @@ fn a_perfect_match_at_vigilance_one_is_exact_only_with_fast_learning() {
     p.beta[2] = 0.37;
     let slow = network(p, &[([1.0, 0.0], 1.0)]);
     let flips = learning(&slow, x1, x2, x3, SearchEnd::Committed).expect("a near-tie");
+    assert!(flips[0].contains("channel 3 fails"), "{flips:?}");
+    // Found by the `fixed_vs_float` fuzz target: with β₃ = 1 but a reward input each side
+    // computes (TD-FALCON's Q_new), the other side's m₃ may fall below 1.
+    let computed = Tolerances {
+        exact_inputs: [true, true, false],
+        ..TOL
+    };
+    let search = Search::Learning { clock: 1 };
+    let flips = reach(
+        &fast,
+        [&x1, &x2, &x3],
+        STATE_ONLY,
+        search,
+        SearchEnd::Committed,
+        &computed,
+    )
+    .expect("a near-tie");
     assert!(flips[0].contains("channel 3 fails"), "{flips:?}");
 }
 
@@ -233,27 +250,82 @@ fn the_redundancy_policy_evicts_from_the_closest_compatible_pair() {
     merge.nodes_mut()[0].state = vec![0.0, 1.0];
     merge.nodes_mut()[1].state = vec![0.0, 0.5];
     assert_eq!(learning(&merge, x1m, x2, x3m, SearchEnd::Merged(0)), None);
-    // An incompatible pair (reward overlap 0 < ρ₃) is no candidate: the pattern merges into its
-    // compatible node 0 (state overlap 0, but certain).
+    // An incompatible pair (reward overlap 0 < ρ₃) is no candidate: the pattern of value 0.25
+    // merges into its compatible node 0 (state overlap 0, but certain).
+    let x3low = [0.25, 0.75];
     let mut apart = net.clone();
     apart.nodes_mut()[1].reward = vec![0.0, 0.0];
     assert_eq!(
-        learning(&apart, x1, x2, x3, SearchEnd::Merged(0)),
+        learning(&apart, x1, x2, x3low, SearchEnd::Merged(0)),
         Some(vec![])
     );
-    assert_eq!(learning(&apart, x1, x2, x3, SearchEnd::Evicted(0)), None);
+    assert_eq!(learning(&apart, x1, x2, x3low, SearchEnd::Evicted(0)), None);
+    // A pattern whose value equals the node's (0.5) passes the value test x₃,₁ ≤ w₃,₁ on its
+    // threshold, where the other side's rounding may fail it: the merge is not certain, and
+    // the fallback eviction is reachable too.
+    let flips = learning(&apart, x1, x2, x3, SearchEnd::Merged(0)).expect("a near-tie");
+    assert!(flips[0].contains("redundancy choice"), "{flips:?}");
+    assert!(learning(&apart, x1, x2, x3, SearchEnd::Evicted(0)).is_some());
     // The pair's reward overlap 0.5 − 2e-7 against ρ₃ = 0.5 may pass: evicting from the pair
     // (state overlap 0.75) is then reachable by that one decision; merging into node 0 without.
     let mut knife = net;
     knife.nodes_mut()[1].reward = vec![0.25, 0.25 - 2e-7];
     assert_eq!(
-        learning(&knife, x1, x2, x3, SearchEnd::Merged(0)),
+        learning(&knife, x1, x2, x3low, SearchEnd::Merged(0)),
         Some(vec![])
     );
-    let flips = learning(&knife, x1, x2, x3, SearchEnd::Evicted(0)).expect("a near-tie");
+    let flips = learning(&knife, x1, x2, x3low, SearchEnd::Evicted(0)).expect("a near-tie");
     assert_eq!(flips.len(), 1, "{flips:?}");
     assert!(flips[0].contains("redundancy choice"), "{flips:?}");
-    assert_eq!(learning(&knife, x1, x2, x3, SearchEnd::Dropped), None);
+    assert_eq!(learning(&knife, x1, x2, x3low, SearchEnd::Dropped), None);
+}
+
+/// Found by the `fixed_vs_float` fuzz target: when both nodes of the closest pair were used in
+/// this step, neither can go, and the pattern merges into its closest compatible node, even
+/// though a farther pair has a node that could be evicted. The replay had passed over the
+/// blocked pair and evicted from the farther one.
+#[test]
+fn a_pair_used_in_this_step_blocks_and_the_pattern_merges() {
+    let mut p = params([0.9, 0.2, 0.5]);
+    p.capacity = 3;
+    p.on_capacity = RefOnCapacity::EvictRedundant;
+    // Pairs (0, 1) at state overlap 0.9 and (0, 2), (1, 2) at 0.6; nodes 0 and 1 used in step 1.
+    let mut net = network(
+        p,
+        &[([1.0, 0.0], 0.5), ([0.9, 0.0], 0.5), ([0.6, 0.0], 0.5)],
+    );
+    net.end_step();
+    net.nodes_mut()[0].last_used = 1;
+    net.nodes_mut()[1].last_used = 1;
+    // The pattern (of value 0.25, below the nodes' 0.5) matches no node (state match 0 < 0.9)
+    // and is compatible with all three at overlap 0: the closest it may merge into is node 0.
+    let (x1, x2, x3) = ([0.0, 1.0], [1.0], [0.25, 0.75]);
+    let mut learned = net.clone();
+    assert_eq!(
+        learned.learn(&x1, &x2, &x3, STATE_ONLY),
+        RefLearnOutcome::Merged(0)
+    );
+    assert_eq!(
+        learning(&net, x1, x2, x3, SearchEnd::Merged(0)),
+        Some(vec![])
+    );
+    assert_eq!(learning(&net, x1, x2, x3, SearchEnd::Evicted(2)), None);
+    // Without a node to merge into (every value below the pattern's), the blocked pair falls
+    // back to the lowest confidence among the nodes not used in this step: node 2.
+    let x3 = [0.5, 0.5];
+    let mut alone = net.clone();
+    for node in alone.nodes_mut() {
+        node.reward = vec![0.25, 0.5];
+    }
+    let mut learned = alone.clone();
+    assert!(matches!(
+        learned.learn(&x1, &x2, &x3, STATE_ONLY),
+        RefLearnOutcome::Evicted { index: 2, .. }
+    ));
+    assert_eq!(
+        learning(&alone, x1, x2, x3, SearchEnd::Evicted(2)),
+        Some(vec![])
+    );
 }
 
 #[test]
