@@ -129,3 +129,44 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize> Category<S, STATE, ACTI
             && unit(&self.confidence)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn node<const ACTION: usize>(
+        state: [f32; 2],
+        action: [f32; ACTION],
+        reward: [f32; 2],
+        confidence: f32,
+    ) -> Category<f32, 2, ACTION> {
+        Category::new((state, action, reward), &[0.1; 3], 1.0, confidence, 0)
+    }
+
+    #[test]
+    fn well_formed_means_every_value_in_the_unit_interval() {
+        assert!(node([0.0, 1.0], [0.0, 1.0], [0.5, 0.5], 1.0).is_well_formed());
+        assert!(!node([1.5, 1.0], [0.0, 1.0], [0.5, 0.5], 1.0).is_well_formed());
+        assert!(!node([0.0, 1.0], [-0.5, 1.0], [0.5, 0.5], 1.0).is_well_formed());
+        assert!(!node([0.0, 1.0], [0.0, 1.0], [0.5, 1.5], 1.0).is_well_formed());
+        assert!(!node([0.0, 1.0], [0.0, 1.0], [0.5, 0.5], 1.5).is_well_formed());
+        assert!(!node([0.0, 1.0], [0.0, 1.0], [0.5, 0.5], f32::NAN).is_well_formed());
+    }
+
+    #[test]
+    fn the_one_hot_sentinel_is_no_action_even_for_255_actions() {
+        assert_eq!(
+            node([0.5; 2], [0.0, 0.3], [1.0, 0.0], 1.0).one_hot_action(),
+            Some(1)
+        );
+        assert_eq!(
+            node([0.5; 2], [0.2, 0.3], [1.0, 0.0], 1.0).one_hot_action(),
+            None
+        );
+        // The sentinel u8::MAX is a valid index only of a 256-action template.
+        assert_eq!(
+            node([0.5; 2], [0.5; 255], [1.0, 0.0], 1.0).one_hot_action(),
+            None
+        );
+    }
+}

@@ -392,6 +392,37 @@ mod tests {
         assert!(complement_code(&[0.0, 0.5, 1.0], &mut short).is_err());
         assert_eq!(short, [9.0; 5]);
         assert!(complement_code(&[1.5], &mut [0.0; 2]).is_err());
+        assert_eq!(
+            complement_code(&[0.0, 0.5, 1.0], &mut short),
+            Err(InputError::WrongLength {
+                channel: Channel::State,
+                expected: 6,
+                found: 5
+            })
+        );
+    }
+
+    #[test]
+    fn normalize_maps_the_range_onto_the_unit_interval() {
+        // (x − lo) / (hi − lo) on a range that is neither [0, 1] nor starts at 0.
+        assert_eq!(normalize(5.0, 2.0, 10.0), 0.375);
+        assert_eq!(normalize(2.0, 2.0, 10.0), 0.0);
+        assert_eq!(normalize(10.0, 2.0, 10.0), 1.0);
+        assert_eq!(normalize(1.0, 2.0, 10.0), 0.0, "below the range: clamped");
+        assert_eq!(normalize(11.0, 2.0, 10.0), 1.0, "above the range: clamped");
+        for value in [3.0, 4.0, 5.0] {
+            assert_eq!(normalize(value, 4.0, 4.0), 0.0, "an empty range gives 0");
+        }
+        assert_eq!(normalize(3.0, 5.0, 4.0), 0.0, "a reversed range gives 0");
+        assert!(normalize(f32::NAN, 0.0, 1.0).is_nan());
+    }
+
+    #[test]
+    fn negative_zero_is_in_range() {
+        let r = load::<f32, 2>(&[-0.0, 0.5], Channel::State, InputPolicy::Reject);
+        assert_eq!(r.map(|v| v[0].to_bits()), Ok((-0.0f32).to_bits()));
+        let r = load::<f32, 1>(&[-1e-30], Channel::State, InputPolicy::Reject);
+        assert!(matches!(r, Err(InputError::OutOfRange { index: 0, .. })));
     }
 
     #[test]
@@ -402,5 +433,7 @@ mod tests {
         assert!(ActionSet::from_mask(0).check(5).is_err());
         assert!(ActionSet::from_mask(0b100000).check(5).is_err());
         assert!(ActionSet::from_mask(0b10000).check(5).is_ok());
+        let every = ActionSet::from_mask(u32::MAX);
+        assert!(every.contains(31) && !every.contains(32) && !every.contains(usize::MAX));
     }
 }

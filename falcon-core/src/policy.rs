@@ -198,6 +198,19 @@ mod tests {
     }
 
     #[test]
+    fn epsilon_zero_never_explores() {
+        // u = 0 is a possible draw; with ε = 0 it must still exploit (u < ε, not u ≤ ε).
+        let eg = Exploration::EpsilonGreedy {
+            start: 0.0,
+            decay: 0.0,
+            min: 0.0,
+        };
+        let q = [Some(0.2f32), Some(0.9)];
+        let mut r = Replay(&[0, 0]);
+        assert_eq!(select(&eg, 0.0, &q, &mut r), Some(1));
+    }
+
+    #[test]
     fn greedy_probability_is_one_minus_epsilon_plus_share() {
         // §6.3: the greedy action has probability 1 − ε + ε/|V|.
         let eg = Exploration::EpsilonGreedy {
@@ -228,6 +241,27 @@ mod tests {
         // Large Q differences do not overflow thanks to the max shift.
         let q = [Some(0.0f32), Some(1.0)];
         assert_eq!(softmax(&q, 1e-6, &mut rng), Some(1));
+        // The same with the best action first: an unshifted weight would overflow to infinity
+        // and leave the choice to rounding.
+        let q = [Some(1.0f32), Some(0.0)];
+        assert_eq!(softmax(&q, 1e-6, &mut rng), Some(0));
+        // An action whose weight underflows to 0 is never taken, even by the draw u = 0.
+        let q = [Some(0.0f32), Some(1.0)];
+        assert_eq!(softmax(&q, 1e-6, &mut Replay(&[0])), Some(1));
+    }
+
+    #[test]
+    fn a_restored_epsilon_is_clamped_into_the_unit_interval() {
+        let mut e = EpsilonSchedule::new(&Exploration::Greedy);
+        e.set(0.3);
+        assert_eq!(e.value(), 0.3);
+        e.set(2.0);
+        assert_eq!(e.value(), 1.0);
+        e.set(-1.0);
+        assert_eq!(e.value(), 0.0);
+        e.set(0.3);
+        e.set(f32::NAN);
+        assert_eq!(e.value(), 0.0);
     }
 
     #[test]

@@ -49,6 +49,29 @@ fn choice_values_of_spec_section_3() {
     let t = net.predict(&query_other, &gamma);
     assert_eq!(t.winner, Winner::Committed(0));
     assert!((t.value - 0.49180).abs() < 1e-5, "{}", t.value);
+    // An action input of 0.5 on the node's action (not one-hot: no shortcut applies) halves
+    // the action channel's term γ₂·|x₂ ∧ w₂|/(α₂ + |w₂|), with |w₂| = 1.
+    let mut half_action = query_same;
+    half_action.action[1] = 0.5;
+    let t = net.predict(&half_action, &gamma);
+    let alpha = Params::delayed_reward().choice[1];
+    let expected = 0.94635 - gamma[1] * 0.5 / (alpha + 1.0);
+    assert_eq!(t.winner, Winner::Committed(0));
+    assert!(
+        (t.value - expected).abs() < 1e-5,
+        "{} vs {expected}",
+        t.value
+    );
+    // Learning it goes through the same competition: it resonates with node 0.
+    let learned_half = Pattern {
+        reward: [0.7, 0.3],
+        ..half_action
+    };
+    assert_eq!(
+        net.learn(&learned_half, &gamma),
+        LearnOutcome::Resonated { index: 0 }
+    );
+    assert_eq!(net.categories()[0].action_template()[1], 0.5);
 }
 
 #[test]
@@ -613,4 +636,35 @@ fn fixed_point_choice_values_are_within_the_precision_contract() {
         net.learn(&again, &gamma),
         LearnOutcome::Committed { index: 1 }
     );
+}
+
+/// A state of more than 32,767 values is too long for `I16F16`'s unit kernel (a raw sum of up
+/// to 2^16 per value in an `i32` would wrap): the state pass takes the saturating dense
+/// overlap, and the choice value is the `f32` network's up to `I16F16`'s resolution and
+/// saturation (|x ∧ w| and |w| both saturate at 32768 − 2^-16, their ratio stays ≈ 1).
+#[cfg(feature = "fixed")]
+#[test]
+fn a_state_too_long_for_the_unit_kernel_sums_with_saturation() {
+    use fixed::types::I16F16;
+    const N: usize = 32_769;
+    fn choice<S: Scalar>() -> f32 {
+        let ones = std::vec![1.0f32; N];
+        let pattern = Pattern::<S, N, 1>::new(&ones[..], &[1.0], &[1.0, 0.0], InputPolicy::Reject);
+        let pattern = pattern.unwrap();
+        let mut net = Falcon::<S, N, 1, 1>::new(&config());
+        let gamma = net.contribution();
+        net.learn(&pattern, &gamma);
+        let [c] = net.predict_actions(pattern.state(), ActionSet::all(1), &gamma);
+        c.expect("one valid action").value.to_f32()
+    }
+    std::thread::Builder::new()
+        .stack_size(16 << 20)
+        .spawn(|| {
+            let (float, fixed) = (choice::<f32>(), choice::<I16F16>());
+            assert!(float > 0.5, "{float}");
+            assert!((float - fixed).abs() < 1e-3, "f32 {float}, I16F16 {fixed}");
+        })
+        .unwrap()
+        .join()
+        .unwrap();
 }

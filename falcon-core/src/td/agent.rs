@@ -207,7 +207,11 @@ impl<S: Scalar, const STATE: usize, const ACTION: usize, const CAP: usize>
         agent.falcon = falcon;
         agent.epsilon.set(epsilon);
         agent.stats = stats;
-        agent.next_action = next_action.filter(|&a| a < ACTION);
+        debug_assert!(
+            next_action.is_none_or(|a| a < ACTION),
+            "validated by the reader"
+        );
+        agent.next_action = next_action;
         agent
     }
 
@@ -509,6 +513,45 @@ mod tests {
         assert!((r.q_new - 0.25).abs() < 1e-6);
         let q = a.q_values(&S1, ActionSet::all(3)).unwrap();
         assert!((q[1].unwrap() - 0.25).abs() < 1e-6);
+        // The value query's winner for action 1 is the node just committed; the others are
+        // not asked for.
+        let w = a.winners(&S1, ActionSet::from_mask(0b010)).unwrap();
+        assert!(w[0].is_none() && w[2].is_none());
+        let w1 = w[1].expect("action 1 is valid");
+        assert_eq!(w1.winner, Winner::Committed(0));
+        assert!(w1.value > 0.0);
+    }
+
+    #[test]
+    fn act_greedy_takes_the_best_valid_action_and_changes_nothing() {
+        let mut a = agent(TdRule::QLearning);
+        let mut rng = Pcg32::seed_from_u64(5);
+        // Q(S1, 0) = 0.25 (a failure: 0.5 + 0.5(0 − 0.5)); Q(S1, 2) = 1 (a success:
+        // 0.5 + 0.5(1 + 0.9 − 0.5), clipped).
+        for (action, next) in [(0, Next::Failure), (2, Next::Success)] {
+            a.act(&S1, ActionSet::from_mask(1 << action), &mut rng)
+                .unwrap();
+            a.learn(if action == 2 { 1.0 } else { 0.0 }, next, &mut rng)
+                .unwrap();
+        }
+        let q = a.q_values(&S1, ActionSet::all(3)).unwrap();
+        assert!(q[2] > q[0] && q[2] > q[1], "{q:?}");
+        let before = a.clone();
+        assert_eq!(a.act_greedy(&S1, ActionSet::all(3), &mut rng), Ok(2));
+        assert_eq!(
+            a.act_greedy(&S1, ActionSet::from_mask(0b010), &mut rng),
+            Ok(1)
+        );
+        assert_eq!(
+            a.act_greedy(&S1, ActionSet::from_mask(0b001), &mut rng),
+            Ok(0)
+        );
+        assert!(
+            a.act_greedy(&S1, ActionSet::from_mask(0), &mut rng)
+                .is_err()
+        );
+        assert_eq!(a.network().categories(), before.network().categories());
+        assert_eq!(a.pending, before.pending);
     }
 
     #[test]
@@ -547,6 +590,7 @@ mod tests {
             };
             a.learn(0.3, next, &mut rng).unwrap();
             let kept = a.next_action.expect("SARSA keeps a'");
+            assert_eq!(a.next_action(), Some(kept));
             assert_eq!(a.act(&S2, ActionSet::all(3), &mut rng).unwrap(), kept);
             a.learn(0.0, Next::Failure, &mut rng).unwrap();
             a.end_trial();
