@@ -1,5 +1,6 @@
-//! Arbitrary bytes never make `inspect` or `load` panic, and whatever loads satisfies every
-//! invariant (see `falcon_fuzz::snap::check_decode`). Each input is tried as it is and resealed
+//! Arbitrary bytes never make `inspect`, `contents` or `load` panic; whatever `contents` accepts
+//! is what `inspect` reports, with as many nodes, every value in [0, 1]; and whatever loads
+//! satisfies every invariant (see `falcon_fuzz::snap::check_decode`). Each input is tried as it is and resealed
 //! (header length and CRC made valid), so that mutations also reach the body checks.
 
 #![no_main]
@@ -22,11 +23,34 @@ where
 }
 
 fn decode(bytes: &[u8]) {
-    match snapshot::inspect(bytes) {
+    let info = snapshot::inspect(bytes);
+    match &info {
         Ok(info) => assert!(info.nodes <= info.capacity && info.params.check().is_ok()),
         Err(e) => {
             let _ = e.to_string();
         }
+    }
+    match snapshot::contents(bytes) {
+        Ok(c) => {
+            let info = info
+                .as_ref()
+                .expect("contents accepts only what inspect accepts");
+            assert_eq!(c.info.nodes, info.nodes);
+            let unit = |v: f32| (0.0..=1.0).contains(&v);
+            let mut n = 0;
+            for node in c.nodes() {
+                n += 1;
+                assert!(node.state().chain(node.action()).all(unit), "{node:?}");
+                assert!(node.reward.into_iter().all(unit) && unit(node.confidence));
+            }
+            assert_eq!(n, info.nodes);
+        }
+        // As text: an error may carry a NaN, which equals nothing.
+        Err(e) => assert_eq!(
+            format!("{:?}", Err::<(), _>(e)),
+            format!("{:?}", info.map(|_| ())),
+            "contents and inspect disagree"
+        ),
     }
     all_kinds::<f32, 8>(bytes);
     all_kinds::<f32, 2>(bytes);

@@ -638,7 +638,7 @@ fn fixed_point_choice_values_are_within_the_precision_contract() {
     );
 }
 
-/// A state of more than 32,767 values is too long for `I16F16`'s unit kernel (a raw sum of up
+/// A state of 32,768 values or more is too long for `I16F16`'s unit kernel (a raw sum of up
 /// to 2^16 per value in an `i32` would wrap): the state pass takes the saturating dense
 /// overlap, and the choice value is the `f32` network's up to `I16F16`'s resolution and
 /// saturation (|x ∧ w| and |w| both saturate at 32768 − 2^-16, their ratio stays ≈ 1).
@@ -646,8 +646,7 @@ fn fixed_point_choice_values_are_within_the_precision_contract() {
 #[test]
 fn a_state_too_long_for_the_unit_kernel_sums_with_saturation() {
     use fixed::types::I16F16;
-    const N: usize = 32_769;
-    fn choice<S: Scalar>() -> f32 {
+    fn choice<S: Scalar, const N: usize>() -> f32 {
         let ones = std::vec![1.0f32; N];
         let pattern = Pattern::<S, N, 1>::new(&ones[..], &[1.0], &[1.0, 0.0], InputPolicy::Reject);
         let pattern = pattern.unwrap();
@@ -657,12 +656,19 @@ fn a_state_too_long_for_the_unit_kernel_sums_with_saturation() {
         let [c] = net.predict_actions(pattern.state(), ActionSet::all(1), &gamma);
         c.expect("one valid action").value.to_f32()
     }
+    fn compare<const N: usize>() {
+        let (float, fixed) = (choice::<f32, N>(), choice::<I16F16, N>());
+        assert!(float > 0.5, "{N}: {float}");
+        assert!(
+            (float - fixed).abs() < 1e-3,
+            "{N}: f32 {float}, I16F16 {fixed}"
+        );
+    }
     std::thread::Builder::new()
         .stack_size(16 << 20)
         .spawn(|| {
-            let (float, fixed) = (choice::<f32>(), choice::<I16F16>());
-            assert!(float > 0.5, "{float}");
-            assert!((float - fixed).abs() < 1e-3, "f32 {float}, I16F16 {fixed}");
+            compare::<32_768>();
+            compare::<32_769>();
         })
         .unwrap()
         .join()

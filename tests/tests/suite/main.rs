@@ -9,3 +9,4 @@ mod edge_cases;
 mod fixed_conformance;
 mod properties;
 mod robustness;
+mod soak;

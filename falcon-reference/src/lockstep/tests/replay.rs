@@ -278,6 +278,42 @@ fn the_redundancy_policy_evicts_from_the_closest_compatible_pair() {
     assert_eq!(flips.len(), 1, "{flips:?}");
     assert!(flips[0].contains("redundancy choice"), "{flips:?}");
     assert_eq!(learning(&knife, x1, x2, x3low, SearchEnd::Dropped), None);
+    // The same overlap 2e-7 above ρ₃ passes here but may fail on the other side: the pair is
+    // not certain either, and merging into node 0 stays reachable without a decision.
+    knife.nodes_mut()[1].reward = vec![0.25, 0.25 + 2e-7];
+    assert_eq!(
+        learning(&knife, x1, x2, x3low, SearchEnd::Merged(0)),
+        Some(vec![])
+    );
+    let flips = learning(&knife, x1, x2, x3low, SearchEnd::Evicted(0)).expect("a near-tie");
+    assert_eq!(flips.len(), 1, "{flips:?}");
+}
+
+/// The redundancy policy's overlap tolerance is closed: an option exactly the tolerance below
+/// the closest certain one may still be taken.
+#[test]
+fn an_option_on_the_overlap_tolerance_is_reachable() {
+    let (net, _) = redundant(0.25);
+    // The pair (0, 1) at overlap 0.75; the pattern [0.5, 0.5] matches neither node (0.5 < 0.9)
+    // and may merge into either at overlap 0.5, exactly 0.25 below.
+    let (x1, x2, x3) = ([0.5, 0.5], [1.0], [0.25, 0.75]);
+    let wide = Tolerances {
+        overlap: 0.25,
+        ..TOL
+    };
+    let search = Search::Learning { clock: 1 };
+    let reach_with = |tol: &Tolerances| {
+        reach(
+            &net,
+            [&x1, &x2, &x3],
+            STATE_ONLY,
+            search,
+            SearchEnd::Merged(0),
+            tol,
+        )
+    };
+    assert_eq!(reach_with(&wide).map(|f| f.len()), Some(1));
+    assert_eq!(reach_with(&TOL), None);
 }
 
 /// Found by the `fixed_vs_float` fuzz target: when both nodes of the closest pair were used in
@@ -310,6 +346,10 @@ fn a_pair_used_in_this_step_blocks_and_the_pattern_merges() {
         Some(vec![])
     );
     assert_eq!(learning(&net, x1, x2, x3, SearchEnd::Evicted(2)), None);
+    // Node 1 is as close as node 0 (overlap 0, both certain): the first in index order is
+    // taken, the other is one decision away.
+    let flips = learning(&net, x1, x2, x3, SearchEnd::Merged(1)).expect("an exact tie");
+    assert_eq!(flips.len(), 1, "{flips:?}");
     // Without a node to merge into (every value below the pattern's), the blocked pair falls
     // back to the lowest confidence among the nodes not used in this step: node 2.
     let x3 = [0.5, 0.5];
