@@ -331,22 +331,22 @@ impl Replay<'_> {
         // A test passes for sure when it passes here and lies beyond the tolerance of its
         // threshold; within it, it may go either way.
         let passes = |k: usize, v: f64, threshold: f64| v >= threshold && !near(k, v, threshold);
+        let may_pass = |k: usize, v: f64, threshold: f64| v >= threshold || near(k, v, threshold);
         let compat = |a: [&[f64]; 3], b: &RefNode| {
             let (o2, o3) = (and_norm(a[1], &b.action), and_norm(a[2], &b.reward));
             let sure = passes(1, o2, rho[1]) && passes(2, o3, rho[2]);
-            let maybe =
-                (o2 >= rho[1] || near(1, o2, rho[1])) && (o3 >= rho[2] || near(2, o3, rho[2]));
+            let maybe = may_pass(1, o2, rho[1]) && may_pass(2, o3, rho[2]);
             maybe.then(|| (and_norm(a[0], &b.state), sure))
         };
         for (j, node) in net.nodes().iter().enumerate() {
-            // The value test x₃,₁ ≤ w₃,₁, against the threshold w₃,₁.
-            let (value, threshold) = (self.x[2][0], node.reward[0]);
-            if !(value <= threshold || near(2, value, threshold)) {
+            // The value test x₃,₁ ≤ w₃,₁, that is w₃,₁ ≥ x₃,₁.
+            let (value, threshold) = (node.reward[0], self.x[2][0]);
+            if !may_pass(2, value, threshold) {
                 continue;
             }
-            let value_sure = value <= threshold && !near(2, value, threshold);
             if let Some((o, sure)) = compat(self.x, node) {
-                options.push((o, sure && value_sure, Redundancy::Merge(j)));
+                let sure = sure && passes(2, value, threshold);
+                options.push((o, sure, Redundancy::Merge(j)));
             }
         }
         let merges = options.clone();

@@ -58,6 +58,7 @@ fn unit(what: &str, v: f32, step: u64) {
     );
 }
 
+/// At most `CAP` nodes, each well formed: every template value and the confidence in `[0, 1]`.
 fn check_network<S: Scalar, const CAP: usize>(
     agent: &TdFalcon<S, STATE_DIM, ACTIONS, CAP>,
     step: u64,
@@ -70,15 +71,6 @@ fn check_network<S: Scalar, const CAP: usize>(
     );
     for (j, node) in net.categories().iter().enumerate() {
         assert!(node.is_well_formed(), "step {step}: node {j}: {node:?}");
-        let weights = node
-            .state_template()
-            .iter()
-            .chain(node.action_template())
-            .chain(node.reward_template());
-        for w in weights {
-            unit("weight", w.to_f32(), step);
-        }
-        unit("confidence", node.confidence().to_f32(), step);
     }
 }
 
